@@ -1,0 +1,29 @@
+"""uavgym: Gymnasium environments for UAV flight control with published controllers as experts.
+
+``import uavgym`` registers every env id with Gymnasium and imports neither torch nor stable-baselines3.
+
+Env ids:
+
+- ``uavgym/QuadrotorAttitude-v0``: quadrotor attitude under torque saturation (paper 000)
+- ``uavgym/QuadrotorAttitude-Residual-v0``: the same with the paper's controller in the loop; the agent's
+  action is a bounded correction of its torque
+"""
+
+from gymnasium.envs.registration import register, registry
+
+__version__ = "0.1.0"
+
+ATTITUDE_STEPS = 2000
+"""Episode length of the attitude env's scenarios: 20 s at the 10 ms control period."""
+
+
+def _register(id: str, **kwargs) -> None:
+    if id not in registry:
+        register(id=id, **kwargs)
+
+
+_register(
+    "uavgym/QuadrotorAttitude-v0",
+    entry_point="uavgym.envs.quadrotor_attitude:QuadrotorAttitudeEnv",
+    max_episode_steps=ATTITUDE_STEPS,
+)

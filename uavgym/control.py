@@ -1,0 +1,108 @@
+"""The controller protocol: what every policy looks like to envs, wrappers and the evaluator.
+
+A controller is built for one env (it reads the env's :class:`ControlSpec`: sample time, input limits and
+the *nominal* plant model it may use) and then sees only :class:`Measurement` objects, never the hidden
+state. Everything is batch-first: a controller built for ``num_envs = N`` keeps N copies of its internal
+state and returns N inputs at once; the single env is the case N = 1.
+
+Experts in ``baselines/`` and trained policies from ``agents/`` both satisfy :class:`Controller`, so the
+evaluator runs them alike.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Any, Callable, Protocol, runtime_checkable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What a real vehicle knows at one control instant, for N copies.
+
+    :param t: time (s), shape (N,)
+    :param y: measured outputs, shape (N, n_y) (for the attitude plant: [phi, theta, psi, p, q, r] in rad,
+        rad/s)
+    :param reference: reference and its derivatives, shape (N, 3, n_r): value, first and second derivative
+    :param last_input: the input applied (after saturation) over the previous control period, shape
+        (N, n_u), physical units (zeros at the first step)
+    :param first: True for copies whose episode starts at this measurement, shape (N,)
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    reference: np.ndarray
+    last_input: np.ndarray
+    first: np.ndarray
+
+    @property
+    def num_envs(self) -> int:
+        return int(self.t.shape[0])
+
+
+@dataclass(frozen=True)
+class ControlSpec:
+    """What an env tells its controllers: sample time, input limits and the nominal model.
+
+    :param dt: control period (s)
+    :param input_low: lower input limit per channel (physical units)
+    :param input_high: upper input limit per channel (physical units)
+    :param model: the nominal plant parameters a model-based controller may use (a plant's params
+        dataclass). In randomised scenarios the plant differs from it; the controller is not told.
+    :param input_names: one name per input channel, for tables and plots
+    """
+
+    dt: float
+    input_low: np.ndarray
+    input_high: np.ndarray
+    model: Any
+    input_names: tuple[str, ...]
+
+    @property
+    def num_inputs(self) -> int:
+        return int(np.asarray(self.input_high).shape[0])
+
+    def normalize(self, u: np.ndarray) -> np.ndarray:
+        """Map physical inputs onto [-1, 1] (affinely, limits onto +-1)."""
+        lo, hi = np.asarray(self.input_low), np.asarray(self.input_high)
+        return 2.0 * (u - lo) / (hi - lo) - 1.0
+
+    def denormalize(self, a: np.ndarray) -> np.ndarray:
+        """Map normalised actions in [-1, 1] onto physical inputs."""
+        lo, hi = np.asarray(self.input_low), np.asarray(self.input_high)
+        return lo + 0.5 * (a + 1.0) * (hi - lo)
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """Every policy: ``reset`` at episode start, then ``act`` once per control period."""
+
+    def reset(self, seed: int | None = None, mask: np.ndarray | None = None) -> None:
+        """Clear the internal state of all copies, or only of those where ``mask`` (N,) is True."""
+
+    def act(self, measurement: Measurement) -> np.ndarray:
+        """Physical input of shape (N, n_u) for the N copies in ``measurement`` (before saturation)."""
+
+
+ControllerFactory = Callable[[ControlSpec, int], Controller]
+"""``factory(spec, num_envs) -> Controller``: how controllers are named and built."""
+
+
+def resolve(target: str | ControllerFactory) -> ControllerFactory:
+    """Resolve ``"package.module:attribute"`` to the object it names (imported lazily), or pass a callable.
+
+    Registered residual envs name their expert this way, so ``import uavgym`` imports no controller
+    package while ``gym.make`` still builds one.
+    """
+    if callable(target):
+        return target
+    if not isinstance(target, str) or ":" not in target:
+        raise ValueError(f"expected a callable or 'module:attribute', got {target!r}")
+    module_name, attr = target.split(":", 1)
+    module = importlib.import_module(module_name)
+    try:
+        return getattr(module, attr)
+    except AttributeError:
+        raise ValueError(f"{module_name!r} has no attribute {attr!r} (from {target!r})") from None

@@ -1,0 +1,21 @@
+"""Symmetric saturation, the one used for actuators and for saturated virtual control laws alike.
+
+sat(u_i) = u_bar sign(u_i) if |u_i| >= u_bar, else u_i   (paper 000, Sec. "System Description").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def saturate(u: np.ndarray, limit: np.ndarray | float) -> np.ndarray:
+    """Clip ``u`` elementwise to ``[-limit, limit]``; ``limit`` broadcasts against ``u`` and must be > 0."""
+    limit = np.asarray(limit, dtype=float)
+    if np.any(~(limit > 0)):
+        raise ValueError(f"saturation limit must be positive, got {limit!r}")
+    return np.clip(u, -limit, limit)
+
+
+def saturated(u: np.ndarray, limit: np.ndarray | float) -> np.ndarray:
+    """Boolean mask of the entries of ``u`` that the saturation clips (|u_i| >= limit)."""
+    return np.abs(u) >= np.asarray(limit, dtype=float)

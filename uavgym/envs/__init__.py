@@ -1,0 +1,1 @@
+"""Gymnasium envs, one module per plant."""

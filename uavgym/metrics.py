@@ -1,0 +1,130 @@
+"""The papers' metrics as pure functions of recorded trajectories (SI units in, SI units out).
+
+Conventions: ``t`` is a time vector of shape (T,) in s; an error ``e`` has shape (T,) or (T, m). Where a
+metric is defined on one signal and ``e`` has several channels, the channels are combined by the largest
+absolute value at each instant (an error is "inside the band" only if every channel is).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+SETTLING_BAND = 0.02
+"""Paper 000's settling band: |error| < 0.02 rad."""
+
+
+def _as_2d(e: np.ndarray) -> np.ndarray:
+    e = np.asarray(e, dtype=float)
+    return e[:, None] if e.ndim == 1 else e
+
+
+def _check_time(t: np.ndarray, n: int) -> np.ndarray:
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.shape[0] != n:
+        raise ValueError(f"time vector must have shape ({n},), got {t.shape}")
+    return t
+
+
+def settling_time(t: np.ndarray, e: np.ndarray, band: float = SETTLING_BAND, t0: float = 0.0) -> float:
+    """Time (s, counted from ``t0``) after which |e| stays below ``band`` to the end of the record.
+
+    Samples before ``t0`` are ignored. 0 if the error never leaves the band after ``t0``; ``inf`` if it is
+    outside the band at the last sample (it never settled).
+    """
+    e = np.max(np.abs(_as_2d(e)), axis=1)
+    t = _check_time(t, e.shape[0])
+    keep = t >= t0
+    t, e = t[keep], e[keep]
+    if e.size == 0:
+        raise ValueError(f"no samples at or after t0 = {t0}")
+    outside = np.nonzero(e >= band)[0]
+    if outside.size == 0:
+        return 0.0
+    last = outside[-1]
+    if last == e.size - 1:
+        return float("inf")
+    return float(t[last + 1] - t0)
+
+
+def overshoot(t: np.ndarray, e: np.ndarray, scale: float, band: float = SETTLING_BAND, t0: float = 0.0) -> float:
+    """Largest excursion of one error channel past zero after it first crosses zero, divided by ``scale``.
+
+    For a step from y0 to r, e = y - r starts with the sign of y0 - r; once the output reaches the
+    reference, the largest error of the opposite sign is the classical overshoot, and ``scale = |r - y0|``
+    makes it the usual fraction. For a sinusoidal reference the same definition measures how far the
+    output swings past the reference when the initial error is removed; we use the reference amplitude as
+    ``scale``. The initial error sign is taken at the first sample (at or after ``t0``) where |e| >=
+    ``band``; if the error never leaves the band the overshoot is 0. A fraction (0.04 = 4 %).
+
+    :param e: one channel, shape (T,)
+    :param scale: size of the commanded motion (> 0), same unit as ``e``
+    """
+    e = np.asarray(e, dtype=float)
+    if e.ndim != 1:
+        raise ValueError(f"overshoot takes one channel, shape (T,), got {e.shape}")
+    if not scale > 0:
+        raise ValueError(f"scale must be > 0, got {scale!r}")
+    t = _check_time(t, e.shape[0])
+    e = e[t >= t0]
+    big = np.nonzero(np.abs(e) >= band)[0]
+    if big.size == 0:
+        return 0.0
+    sign0 = np.sign(e[big[0]])
+    crossed = np.nonzero(sign0 * e[big[0]:] <= 0)[0]
+    if crossed.size == 0:
+        return 0.0
+    after = e[big[0] + crossed[0]:]
+    return float(max(0.0, np.max(-sign0 * after)) / scale)
+
+
+class SaturationOccurrence(NamedTuple):
+    """How often an input sat at its limit: fraction of samples, and number of separate intervals."""
+
+    fraction: float
+    intervals: int
+
+
+def saturation_occurrence(saturated: np.ndarray) -> SaturationOccurrence:
+    """Fraction of samples with any channel saturated, and the count of maximal runs of such samples.
+
+    :param saturated: bool mask, shape (T,) or (T, m) (True where a channel is at its limit)
+    """
+    s = np.any(_as_2d(np.asarray(saturated, dtype=bool)), axis=1)
+    if s.size == 0:
+        return SaturationOccurrence(0.0, 0)
+    rises = int(np.count_nonzero(s[1:] & ~s[:-1])) + int(s[0])
+    return SaturationOccurrence(float(np.mean(s)), rises)
+
+
+def rms(e: np.ndarray) -> float:
+    """sqrt(mean ||e_k||^2): the RMS of the error vector's norm over all samples."""
+    e = _as_2d(e)
+    return float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
+
+
+def rmse_per_axis(e: np.ndarray) -> np.ndarray:
+    """sqrt(mean e_i^2) for each channel i, shape (m,)."""
+    e = _as_2d(e)
+    return np.sqrt(np.mean(e**2, axis=0))
+
+
+def steady_state_rms(t: np.ndarray, e: np.ndarray, t_from: float) -> float:
+    """:func:`rms` of ``e`` over the samples with t >= ``t_from`` (s)."""
+    e = _as_2d(e)
+    t = _check_time(t, e.shape[0])
+    keep = t >= t_from
+    if not np.any(keep):
+        raise ValueError(f"no samples at or after t_from = {t_from}")
+    return rms(e[keep])
+
+
+def estimation_error_rms(t: np.ndarray, estimate: np.ndarray, truth: np.ndarray, t_from: float = 0.0) -> np.ndarray:
+    """Per-channel RMS of ``estimate - truth`` over t >= ``t_from``, shape (m,)."""
+    est, tru = _as_2d(estimate), _as_2d(truth)
+    if est.shape != tru.shape:
+        raise ValueError(f"estimate {est.shape} and truth {tru.shape} must have the same shape")
+    t = _check_time(t, est.shape[0])
+    keep = t >= t_from
+    return rmse_per_axis(est[keep] - tru[keep])

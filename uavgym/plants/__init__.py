@@ -1,0 +1,1 @@
+"""Plants: frozen parameter dataclasses and pure, batch-first ``derivatives`` functions."""

@@ -1,0 +1,70 @@
+"""Reference trajectories with their time derivatives, evaluated batch-first.
+
+``reference(t)`` takes times of shape (N,) and returns an array of shape (N, 3, m): the value, the first
+and the second derivative of the m reference channels. Controllers that need the derivatives (backstepping
+feed-forward) read them from there instead of differentiating numerically.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Sinusoid:
+    """r_i(t) = offset_i + A_i sin(w_i t + phi_i).
+
+    Paper 000: Theta_d = [0.2 sin(pi t / 3), 0, 0] rad, i.e. A = [0.2, 0, 0], w = pi/3 rad/s.
+    """
+
+    amplitude: tuple[float, ...]
+    frequency: tuple[float, ...]
+    phase: tuple[float, ...] | None = None
+    offset: tuple[float, ...] | None = None
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        a = np.asarray(self.amplitude, dtype=float)
+        w = np.asarray(self.frequency, dtype=float)
+        ph = np.zeros_like(a) if self.phase is None else np.asarray(self.phase, dtype=float)
+        c = np.zeros_like(a) if self.offset is None else np.asarray(self.offset, dtype=float)
+        arg = w * t[:, None] + ph
+        s, co = np.sin(arg), np.cos(arg)
+        return np.stack([c + a * s, a * w * co, -a * w * w * s], axis=1)
+
+    def scale(self) -> np.ndarray:
+        """Size of the commanded motion per channel (the amplitude), used to normalise overshoot."""
+        return np.abs(np.asarray(self.amplitude, dtype=float))
+
+
+@dataclass(frozen=True)
+class SmoothStep:
+    """A step of height A_i at ``t_start`` (s) that rises along a quintic over ``rise_time`` (s).
+
+    r(t) = A s(tau), s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, tau = clip((t - t_start) / rise_time, 0, 1):
+    the minimum-jerk profile (Flash & Hogan, J. Neurosci. 5(7), 1985), so the first and second derivatives
+    exist and vanish at both ends. The peak rate is 1.875 A / rise_time.
+    """
+
+    amplitude: tuple[float, ...]
+    t_start: float = 1.0
+    rise_time: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not self.rise_time > 0:
+            raise ValueError(f"rise_time must be positive, got {self.rise_time!r}")
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        a = np.asarray(self.amplitude, dtype=float)
+        T = self.rise_time
+        tau = np.clip((t - self.t_start) / T, 0.0, 1.0)[:, None]
+        inside = ((t > self.t_start) & (t < self.t_start + T))[:, None]
+        s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+        ds = np.where(inside, (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / T, 0.0)
+        dds = np.where(inside, (60 * tau - 180 * tau**2 + 120 * tau**3) / T**2, 0.0)
+        return np.stack([a * s, a * ds, a * dds], axis=1)
+
+    def scale(self) -> np.ndarray:
+        """Size of the commanded motion per channel (the step height), used to normalise overshoot."""
+        return np.abs(np.asarray(self.amplitude, dtype=float))

@@ -1,0 +1,148 @@
+"""Scenarios of the quadrotor-attitude plant (paper 000).
+
+What is the paper's and what is ours:
+
+- ``paper``: reference Theta_d = [0.2 sin(pi t/3), 0, 0] rad and disturbances
+  d = [0.5 sin t, 0.3 cos 0.5t, 0.4 sin 0.8t] N m are the paper's. The initial state
+  Theta(0) = [0.1, 0.05, -0.05] rad, omega(0) = 0 is **our choice** (the paper reports an initial transient
+  and a settling time but gives no initial state; value proposed in RECOVERED.md 5.3), and so is the 20 s
+  duration.
+- ``paper-step``: the paper's platform test tracks "a step-like change in the roll angle"; **our** reading
+  is a 0.2 rad roll step at t = 1 s along a 0.3 s minimum-jerk rise (peak rate 1.25 rad/s, peak acceleration 12.8 rad/s^2, inside what tau_bar allows), from rest at zero attitude, with the
+  paper's disturbances.
+- ``nominal``: ``paper`` without disturbances.
+- ``randomized`` (**ours**, for learning): initial attitude ``paper`` +- 0.15 rad and rates +- 0.3 rad/s
+  (uniform per axis), disturbance amplitudes x U(0.5, 1.3) (so at most 0.65 N m, inside tau_bar), frequencies x U(0.5, 1.5), phases U(0, 2 pi),
+  and the plant's inertia x U(0.8, 1.2) per axis while the controllers keep the nominal J (model mismatch).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavgym.effects.disturbances import SinusoidalDisturbance
+from uavgym.references import Sinusoid, SmoothStep
+from uavgym.scenarios import lookup
+from uavgym.validation import require_positive
+
+
+@dataclass(frozen=True)
+class AttitudeScenario:
+    """One experiment on the attitude plant.
+
+    :param name: registry key
+    :param description: one line for docs and tables
+    :param reference: Theta_d(t) with derivatives (rad)
+    :param disturbance: d_tau(t) (N m), or None
+    :param duration: episode length (s)
+    :param control_period: controller/agent sample time (s); the input is held over it
+    :param physics_step: RK4 step (s); must divide ``control_period``
+    :param initial_attitude: nominal Theta(0) (rad)
+    :param initial_rate: nominal omega(0) (rad/s)
+    :param initial_attitude_spread: half-width of the uniform spread around ``initial_attitude`` (rad)
+    :param initial_rate_spread: half-width of the uniform spread around ``initial_rate`` (rad/s)
+    :param inertia_scale: (lo, hi): the plant's J is the nominal times U(lo, hi) per axis and episode; the
+        controllers keep the nominal model, so this is model mismatch
+    :param steady_state_from: start of the window (s) over which steady-state metrics are computed
+    """
+
+    name: str
+    description: str
+    reference: Sinusoid | SmoothStep
+    disturbance: SinusoidalDisturbance | None
+    duration: float = 20.0
+    control_period: float = 0.01
+    physics_step: float = 0.005
+    initial_attitude: tuple[float, float, float] = (0.1, 0.05, -0.05)
+    initial_rate: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    initial_attitude_spread: float = 0.0
+    initial_rate_spread: float = 0.0
+    inertia_scale: tuple[float, float] = (1.0, 1.0)
+    steady_state_from: float = 5.0
+
+    def __post_init__(self) -> None:
+        require_positive("duration (s)", self.duration)
+        require_positive("control_period (s)", self.control_period)
+        require_positive("physics_step (s)", self.physics_step)
+        lo, hi = self.inertia_scale
+        if not (0 < lo <= hi):
+            raise ValueError(f"inertia_scale must be (lo, hi) with 0 < lo <= hi, got {self.inertia_scale!r}")
+        if self.initial_attitude_spread < 0 or self.initial_rate_spread < 0:
+            raise ValueError("initial spreads must be >= 0")
+
+    @property
+    def num_steps(self) -> int:
+        """Control steps in one episode."""
+        return int(round(self.duration / self.control_period))
+
+    def sample_initial_state(self, rng: np.random.Generator) -> np.ndarray:
+        """One copy's x(0) = [Theta(0), omega(0)], shape (6,)."""
+        att = np.asarray(self.initial_attitude, dtype=float)
+        rate = np.asarray(self.initial_rate, dtype=float)
+        if self.initial_attitude_spread > 0:
+            att = att + rng.uniform(-self.initial_attitude_spread, self.initial_attitude_spread, 3)
+        if self.initial_rate_spread > 0:
+            rate = rate + rng.uniform(-self.initial_rate_spread, self.initial_rate_spread, 3)
+        return np.concatenate([att, rate])
+
+    def sample_inertia_scale(self, rng: np.random.Generator) -> np.ndarray:
+        """One copy's per-axis factor on the plant's inertia, shape (3,)."""
+        if self.inertia_scale == (1.0, 1.0):
+            return np.ones(3)
+        return rng.uniform(*self.inertia_scale, size=3)
+
+
+PAPER_REFERENCE = Sinusoid(amplitude=(0.2, 0.0, 0.0), frequency=(np.pi / 3, np.pi / 3, np.pi / 3))
+PAPER_DISTURBANCE = SinusoidalDisturbance(
+    amplitude=(0.5, 0.3, 0.4), frequency=(1.0, 0.5, 0.8), phase=(0.0, np.pi / 2, 0.0)
+)
+
+SCENARIOS: dict[str, AttitudeScenario] = {
+    s.name: s
+    for s in (
+        AttitudeScenario(
+            name="paper",
+            description="paper 000: 0.2 sin(pi t/3) rad roll, the three sinusoidal torque disturbances",
+            reference=PAPER_REFERENCE,
+            disturbance=PAPER_DISTURBANCE,
+        ),
+        AttitudeScenario(
+            name="paper-step",
+            description="paper 000 platform test (our reading): 0.2 rad roll step at t = 1 s, disturbances on",
+            reference=SmoothStep(amplitude=(0.2, 0.0, 0.0), t_start=1.0, rise_time=0.3),
+            disturbance=PAPER_DISTURBANCE,
+            initial_attitude=(0.0, 0.0, 0.0),
+        ),
+        AttitudeScenario(
+            name="nominal",
+            description="paper reference and initial state, no disturbance",
+            reference=PAPER_REFERENCE,
+            disturbance=None,
+        ),
+        AttitudeScenario(
+            name="randomized",
+            description="ours: random initial state, disturbance amplitude/frequency/phase, plant inertia x U(0.8, 1.2)",
+            reference=PAPER_REFERENCE,
+            disturbance=SinusoidalDisturbance(
+                amplitude=(0.5, 0.3, 0.4),
+                frequency=(1.0, 0.5, 0.8),
+                phase=(0.0, np.pi / 2, 0.0),
+                amplitude_scale=(0.5, 1.3),
+                frequency_scale=(0.5, 1.5),
+                random_phase=True,
+            ),
+            initial_attitude_spread=0.15,
+            initial_rate_spread=0.3,
+            inertia_scale=(0.8, 1.2),
+        ),
+    )
+}
+
+
+def get_scenario(name: str | AttitudeScenario) -> AttitudeScenario:
+    """The named scenario (or a scenario object passed through); a KeyError lists the names."""
+    if isinstance(name, AttitudeScenario):
+        return name
+    return lookup(SCENARIOS, name, "QuadrotorAttitude")
