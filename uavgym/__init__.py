@@ -27,3 +27,12 @@ _register(
     entry_point="uavgym.envs.quadrotor_attitude:QuadrotorAttitudeEnv",
     max_episode_steps=ATTITUDE_STEPS,
 )
+
+_register(
+    "uavgym/QuadrotorAttitude-Residual-v0",
+    entry_point="uavgym.wrappers.residual:make_residual_env",
+    kwargs={
+        "env_id": "uavgym/QuadrotorAttitude-v0",
+        "expert": "baselines.quadrotor_attitude:FiniteTimeBackstepping",
+    },
+)

@@ -52,6 +52,9 @@ class ControlSpec:
     :param model: the nominal plant parameters a model-based controller may use (a plant's params
         dataclass). In randomised scenarios the plant differs from it; the controller is not told.
     :param input_names: one name per input channel, for tables and plots
+    :param observe: the env's observation function, ``observe(measurement) -> (N, n_obs)`` float32, so a
+        learned controller can rebuild the observation its policy was trained on from a measurement
+    :param observation_size: length of the env's flat observation (what ``observe`` returns per copy)
     """
 
     dt: float
@@ -59,6 +62,8 @@ class ControlSpec:
     input_high: np.ndarray
     model: Any
     input_names: tuple[str, ...]
+    observe: Callable[[Measurement], np.ndarray] | None = None
+    observation_size: int = 0
 
     @property
     def num_inputs(self) -> int:

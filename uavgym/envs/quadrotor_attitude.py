@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from uavgym import metrics
 from uavgym.control import ControlSpec, Measurement
 from uavgym.effects.disturbances import SinusoidalDisturbanceState
 from uavgym.effects.saturation import saturate, saturated
@@ -23,6 +24,8 @@ OBS_RATE = 2.0
 """Rate scale of the observation (rad/s)."""
 OBS_ERROR = 0.05
 """Tracking-error scale of the observation (rad)."""
+OBS_SIZE = 18
+"""Length of the flat observation."""
 
 TERMINATION_REASONS = {
     1: "non-finite state (the simulation diverged)",
@@ -53,7 +56,13 @@ class AttitudeBatch:
         self.dt = scenario.control_period
         limit = np.full(3, params.torque_limit)
         self.spec = ControlSpec(
-            dt=self.dt, input_low=-limit, input_high=limit, model=params, input_names=("tau_x", "tau_y", "tau_z")
+            dt=self.dt,
+            input_low=-limit,
+            input_high=limit,
+            model=params,
+            input_names=("tau_x", "tau_y", "tau_z"),
+            observe=self.observation,
+            observation_size=OBS_SIZE,
         )
         self.x = np.zeros((num_envs, 6))
         self.t = np.zeros(num_envs)
@@ -258,13 +267,47 @@ class QuadrotorAttitudeEnv(gym.Env):
             raise TypeError(f"params must be an AttitudeParams, got {type(self.params).__name__}")
         self.batch = AttitudeBatch(self.scenario, self.params, 1, reward or TrackingReward())
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(18,), dtype=np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
         self.measurement: Measurement | None = None
 
     @property
     def control_spec(self) -> ControlSpec:
         """Sample time, torque limits and the nominal model, for building controllers."""
         return self.batch.spec
+
+    def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
+        """Paper 000's metrics of one recorded episode (:func:`uavgym.rollout.rollout`), in SI units.
+
+        - ``settling_s``: :func:`~uavgym.metrics.settling_time` of the 3-axis error (band 0.02 rad), from
+          the reference's start (t = 0, or the step time of ``paper-step``)
+        - ``overshoot_roll_pct``: :func:`~uavgym.metrics.overshoot` of the roll error, scaled by the roll
+          reference's amplitude, in %
+        - ``saturation_pct`` / ``saturation_intervals``: :func:`~uavgym.metrics.saturation_occurrence`
+        - ``ss_rms_rad`` / ``ss_rms_roll_rad``: :func:`~uavgym.metrics.steady_state_rms` of the 3-axis
+          error and of roll alone, from the scenario's ``steady_state_from``
+        - ``dist_est_rms_Nm``: RMS norm of the disturbance-estimation error over the same window (when the
+          controller has an observer)
+        - ``diverged``: 1 if the episode was terminated
+        """
+        sc = self.scenario
+        t, e = trajectory["time"], trajectory["tracking_error"]
+        t0 = getattr(sc.reference, "t_start", 0.0)
+        sat = metrics.saturation_occurrence(trajectory["saturated"])
+        out = {
+            "settling_s": metrics.settling_time(t, e, t0=t0),
+            "overshoot_roll_pct": 100.0 * metrics.overshoot(t, e[:, 0], float(sc.reference.scale()[0]), t0=t0),
+            "saturation_pct": 100.0 * sat.fraction,
+            "saturation_intervals": float(sat.intervals),
+            "ss_rms_rad": metrics.steady_state_rms(t, e, sc.steady_state_from) if t[-1] >= sc.steady_state_from else float("inf"),
+            "ss_rms_roll_rad": metrics.steady_state_rms(t, e[:, 0], sc.steady_state_from) if t[-1] >= sc.steady_state_from else float("inf"),
+        }
+        if "estimate" in trajectory and t[-1] >= sc.steady_state_from:
+            err = metrics.estimation_error_rms(
+                trajectory["estimate_time"], trajectory["estimate"], trajectory["disturbance"][:-1], sc.steady_state_from
+            )
+            out["dist_est_rms_Nm"] = float(np.linalg.norm(err))
+        out["diverged"] = float(trajectory["termination"] is not None)
+        return out
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)

@@ -1,0 +1,782 @@
+"""Reproduction of paper 000: quadrotor attitude tracking with virtual-control-law saturation.
+
+Paper: "Attitude tracking control for quadrotor drones with virtual control law saturation and finite-time
+convergence" (seed text ``000_c9801aa6488b3d61.txt``; RECOVERED.md section 5). It compares its finite-time
+command-filtered backstepping with virtual-control-law saturation (our ``"paper"`` expert,
+:class:`baselines.quadrotor_attitude.FiniteTimeBackstepping`) with "a method from literature that does not
+consider virtual control law saturation" (our ``"literature"`` controller,
+:class:`baselines.quadrotor_attitude.LiteratureBackstepping`). We add our cascaded PID (``"pid"``) as the
+baseline every quadrotor user knows; the paper has no PID.
+
+Three experiments, all on ``uavgym/QuadrotorAttitude-v0`` with seed :data:`SEED` (the scenarios are
+deterministic, the seed only fixes the env's generator):
+
+1. **Simulation table** (paper, Sec. "Simulation", comparison table): scenario ``"paper"``, the three
+   controllers; settling time, roll overshoot, saturation occurrence, steady-state RMS tracking error, and
+   the disturbance-observer estimation error.
+2. **m1 sweep** (paper, Sec. "Parameter Study and Discussion"): the expert with m1 = 1.5 / 15 / 30, every
+   other gain the paper's, on ``"paper"``.
+3. **Platform-test analogue** (paper, Sec. "Quadrotor Drone Experimental Platform"): scenario
+   ``"paper-step"`` (our reading of the paper's "step-like change in the roll angle": 0.2 rad at t = 1 s),
+   the three controllers, with the paper's qualitative observations checked as pass/fail.
+
+Metric definitions (ours, from :mod:`uavgym.metrics`; the paper defines none beyond the settling band):
+
+- *settling time* (s): :func:`uavgym.metrics.settling_time` with band :data:`uavgym.metrics.SETTLING_BAND`
+  = 0.02 rad (the paper's "|error| < 0.02 rad"), on the largest of the three axis errors ("3 axes") and on
+  the roll error alone; counted from t0 = 0 (``paper``) or from the step time t0 = 1 s (``paper-step``).
+  ``inf`` = still outside the band at the end of the run.
+- *overshoot* (%): :func:`uavgym.metrics.overshoot` of the roll error with scale = the roll reference's
+  size (amplitude 0.2 rad of the sinusoid, or the 0.2 rad step height), times 100.
+- *saturation occurrence*: over the whole run, the fraction (%) of control periods in which any commanded
+  torque is at or beyond tau_bar, the number of separate saturated intervals
+  (:func:`uavgym.metrics.saturation_occurrence`), the first and last saturated instant, and whether every
+  saturated period lies in [t0, t0 + :data:`INITIAL_TRANSIENT`) ("initial transient only"; true when the
+  input never saturates).
+- *steady-state RMS* (rad): :func:`uavgym.metrics.steady_state_rms` over t >= the scenario's
+  ``steady_state_from`` (5 s): of the roll error (the paper's table reports one number for a roll-only
+  reference) and of the 3-axis error vector norm. The *steady-state max* is max |roll error| over the same
+  window.
+- *disturbance-estimation error* (N m): :func:`uavgym.metrics.estimation_error_rms` of d_hat - d per axis
+  over t >= :data:`ESTIMATION_FROM`, and the same relative to the disturbance's own RMS there (%), for the
+  two observer-based controllers.
+- *peak torque ratio*: max |commanded torque| / tau_bar over the run (> 1: the command was clipped).
+- *input total variation* (N m): sum over periods and axes of |tau_k+1 - tau_k| of the applied torque,
+  from t0 on: our measure of how smooth the input is.
+
+JSON conventions (``--json``): SI units as in the key names (``_s``, ``_rad``, ``_Nm``, ``_pct``); plain
+floats; an infinite settling time is written as the string ``"inf"`` (``float("inf")`` parses it); absent
+quantities (no observer, never saturated) are ``null``; claim verdicts are ``true`` / ``false``, or ``null``
+where the paper's wording gives nothing to check against.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Sequence
+
+import gymnasium as gym
+import numpy as np
+
+import uavgym  # noqa: F401  (registers the env ids)
+from baselines import make_controller
+from baselines.quadrotor_attitude import BacksteppingGains, FiniteTimeBackstepping
+from uavgym import metrics
+from uavgym.rollout import rollout
+from uavgym.scenarios.quadrotor_attitude import AttitudeScenario, get_scenario
+
+PAPER = "000"
+TITLE = "Quadrotor attitude tracking with virtual-control-law saturation and finite-time convergence"
+ENV_ID = "uavgym/QuadrotorAttitude-v0"
+SEED = 0
+"""Seed of every run (the scenarios used here draw nothing random)."""
+
+CONTROLLERS = ("paper", "literature", "pid")
+"""Controller names (:data:`baselines.EXPERTS`): the paper's expert, its comparison method, our PID."""
+LABELS = {"paper": "proposed", "literature": "literature", "pid": "PID (ours)"}
+OBSERVER_BASED = ("paper", "literature")
+
+MAIN_SCENARIO = "paper"
+STEP_SCENARIO = "paper-step"
+
+INITIAL_TRANSIENT = 2.0
+"""Length (s) of the window after t0 that we call the "initial transient" (our choice)."""
+ESTIMATION_FROM = 5.0
+"""Start (s) of the window of the disturbance-estimation error (our choice: after the transient)."""
+NO_OVERSHOOT_PCT = 5.0
+"""Our threshold for the paper's "no noticeable overshoot" (%)."""
+CLEAR_OVERSHOOT_PCT = 10.0
+"""Our threshold for the paper's "clear overshoot" (%)."""
+
+TIE_REL = 0.01
+"""Two numbers closer than this fraction of the larger are a tie: a claim "A is lower than B" then fails
+(our choice; e.g. the two backstepping variants' steady-state RMS agree to 1e-7 rad)."""
+
+M1_VALUES = (1.5, 15.0, 30.0)
+"""The paper's m1 sweep values (Sec. "Parameter Study and Discussion")."""
+
+PAPER_SIMULATION = {
+    "settling_time_s": {"paper": 0.8, "literature": 1.2},
+    "overshoot_roll_pct": {"paper": 4.0, "literature": 18.0},
+    "saturation": {"paper": "only at initial transient", "literature": "multiple times during transient"},
+    "steady_state_rms_roll_rad": {"paper": 0.0052, "literature": 0.0068},
+    "disturbance_estimation": "the observation error converges to near zero rapidly",
+}
+"""Paper 000, Sec. "Simulation", comparison table ("~0.8 s" is stored as 0.8, and so on) and its text."""
+
+PAPER_M1 = {
+    1.5: {"settling_time_s": 1.5, "overshoot_pct": 2.0, "steady_state_error_below_rad": 0.01,
+          "remark": "Slower response, low gain."},
+    15.0: {"settling_time_s": 0.7, "overshoot_pct": 5.0, "steady_state_error_below_rad": 0.005,
+           "remark": "Good balance of speed and overshoot."},
+    30.0: {"settling_time_s": 0.5, "overshoot_pct": 8.0, "steady_state_error_below_rad": 0.005,
+           "remark": "Faster response but increased overshoot."},
+}
+"""Paper 000, Sec. "Parameter Study and Discussion", m1 table ("~1.5 s" stored as 1.5, "< 0.01 rad" as 0.01)."""
+
+PAPER_PLATFORM = {
+    "tracking": "The proposed method achieved tracking without noticeable overshoot, while the baseline "
+                "method exhibited clear overshoot.",
+    "error_convergence": "Errors under the proposed controller converged more smoothly and remained within a "
+                         "smaller bound.",
+    "input_activity": "Input signals were smoother and less frequently at the saturation limit compared to "
+                      "the baseline.",
+}
+"""Paper 000, Sec. "Quadrotor Drone Experimental Platform", observation table (qualitative only)."""
+
+
+# ----------------------------------------------------------------------------------------------------------
+# running and measuring
+
+
+def _simulate(scenario: str, controller: str, gains: BacksteppingGains | None = None) -> dict[str, Any]:
+    """One recorded episode (:func:`uavgym.rollout.rollout`) of a named controller, or of the expert with
+    ``gains``, on ``scenario``."""
+    env = gym.make(ENV_ID, scenario=scenario)
+    try:
+        spec = env.unwrapped.control_spec
+        ctrl = FiniteTimeBackstepping(spec, 1, gains) if gains is not None else make_controller(ENV_ID, controller, spec)
+        return rollout(env, ctrl, seed=SEED)
+    finally:
+        env.close()
+
+
+def measure(run: dict[str, Any], scenario: AttitudeScenario, torque_limit: float, t0: float = 0.0) -> dict[str, Any]:
+    """All the numbers of one run (definitions in the module docstring).
+
+    :param run: a :func:`uavgym.rollout.rollout` record
+    :param scenario: the scenario it ran (reference size and steady-state window come from it)
+    :param torque_limit: tau_bar (N m)
+    :param t0: start of the response (s): 0 for ``paper``, the step time for ``paper-step``
+    """
+    t = np.asarray(run["time"], dtype=float)
+    e = np.asarray(run["tracking_error"], dtype=float)
+    roll = e[:, 0]
+    scale = float(scenario.reference.scale()[0])
+    band = metrics.SETTLING_BAND
+    t_in = t[:-1]  # start of each control period, one per input row
+    sat = np.asarray(run["saturated"], dtype=bool)
+    occurrence = metrics.saturation_occurrence(sat)
+    sat_times = t_in[np.any(sat, axis=1)]
+    transient_only = bool(np.all((sat_times >= t0) & (sat_times < t0 + INITIAL_TRANSIENT)))
+    ss_from = scenario.steady_state_from
+    steady = t >= ss_from
+    applied = np.asarray(run["applied_input"], dtype=float)[t_in >= t0]
+    out: dict[str, Any] = {
+        "termination": run["termination"],
+        "steps": int(run["steps"]),
+        "settling_time_s": metrics.settling_time(t, e, band=band, t0=t0),
+        "settling_time_roll_s": metrics.settling_time(t, roll, band=band, t0=t0),
+        "overshoot_roll_pct": 100.0 * metrics.overshoot(t, roll, scale, band=band, t0=t0),
+        "saturation_pct": 100.0 * occurrence.fraction,
+        "saturation_intervals": int(occurrence.intervals),
+        "saturation_first_s": float(sat_times[0]) if sat_times.size else None,
+        "saturation_last_s": float(sat_times[-1]) if sat_times.size else None,
+        "saturation_initial_transient_only": transient_only,
+        "peak_torque_ratio": float(np.max(np.abs(run["commanded_input"])) / torque_limit),
+        "input_total_variation_Nm": float(np.sum(np.abs(np.diff(applied, axis=0)))),
+        "max_error_after_t0_rad": float(np.max(np.abs(e[t >= t0]))),
+        "steady_state_rms_roll_rad": metrics.steady_state_rms(t, roll, ss_from),
+        "steady_state_rms_rad": metrics.steady_state_rms(t, e, ss_from),
+        "steady_state_max_roll_rad": float(np.max(np.abs(roll[steady]))),
+        "disturbance_estimation_rms_Nm": None,
+        "disturbance_estimation_rms_rel_pct": None,
+    }
+    if "estimate" in run:
+        est_t = np.asarray(run["estimate_time"], dtype=float)
+        truth = np.asarray(run["disturbance"], dtype=float)[:-1]  # d at the instants the estimate was made
+        err = metrics.estimation_error_rms(est_t, run["estimate"], truth, t_from=ESTIMATION_FROM)
+        size = metrics.rmse_per_axis(truth[est_t >= ESTIMATION_FROM])
+        out["disturbance_estimation_rms_Nm"] = [float(v) for v in err]
+        out["disturbance_estimation_rms_rel_pct"] = [float(100.0 * a / b) if b > 0 else None for a, b in zip(err, size)]
+        out["disturbance_rms_Nm"] = [float(v) for v in size]
+    return out
+
+
+@dataclass
+class Results:
+    """Everything one reproduction produced: the measured numbers, the claims, and the raw runs for plots."""
+
+    setup: dict[str, Any]
+    main: dict[str, dict[str, Any]]
+    sweep: dict[float, dict[str, Any]]
+    step: dict[str, dict[str, Any]]
+    claims: dict[str, list[dict[str, Any]]]
+    runs: dict[str, dict[str, Any]] = field(default_factory=dict)
+    sweep_runs: dict[float, dict[str, Any]] = field(default_factory=dict)
+    step_runs: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+
+def _claim(claim: str, paper: str, ours: str, verdict: bool | None) -> dict[str, Any]:
+    return {"claim": claim, "paper": paper, "ours": ours, "pass": verdict}
+
+
+def _tie(a: float, b: float) -> bool:
+    """True when a and b agree within :data:`TIE_REL` of the larger magnitude (both 0 is a tie)."""
+    if math.isinf(a) or math.isinf(b):
+        return a == b
+    return abs(a - b) <= TIE_REL * max(abs(a), abs(b))
+
+
+def _lower(a: float, b: float) -> bool:
+    """a < b by more than a tie."""
+    return a < b and not _tie(a, b)
+
+
+def _increasing(values: Sequence[float]) -> bool:
+    """Each value higher than the one before, by more than a tie."""
+    return all(_lower(a, b) for a, b in zip(values, values[1:]))
+
+
+def _pair(a: str, b: str, x: float, y: float, unit: str) -> str:
+    """``"a vs b unit"``, flagged when the two numbers tie."""
+    return f"{a} vs {b} {unit}".rstrip() + (f" (tie within {100 * TIE_REL:g} %)" if _tie(x, y) else "")
+
+
+def compute() -> Results:
+    """Run the three experiments and check the paper's claims against our numbers."""
+    main_sc, step_sc = get_scenario(MAIN_SCENARIO), get_scenario(STEP_SCENARIO)
+    probe = gym.make(ENV_ID, scenario=MAIN_SCENARIO)
+    params = probe.unwrapped.params
+    probe.close()
+    tau_bar = float(params.torque_limit)
+    defaults = BacksteppingGains()
+    t_step = float(getattr(step_sc.reference, "t_start", 0.0))
+
+    runs = {name: _simulate(MAIN_SCENARIO, name) for name in CONTROLLERS}
+    main = {name: measure(run, main_sc, tau_bar) for name, run in runs.items()}
+    sweep_runs = {m1: _simulate(MAIN_SCENARIO, "paper", replace(defaults, m1=m1)) for m1 in M1_VALUES}
+    sweep = {m1: measure(run, main_sc, tau_bar) for m1, run in sweep_runs.items()}
+    step_runs = {name: _simulate(STEP_SCENARIO, name) for name in CONTROLLERS}
+    step = {name: measure(run, step_sc, tau_bar, t0=t_step) for name, run in step_runs.items()}
+
+    setup = {
+        "env_id": ENV_ID,
+        "seed": SEED,
+        "scenarios": {MAIN_SCENARIO: main_sc.description, STEP_SCENARIO: step_sc.description},
+        "duration_s": main_sc.duration,
+        "control_period_s": main_sc.control_period,
+        "torque_limit_Nm": tau_bar,
+        "virtual_limit_rad_s": defaults.virtual_limit,
+        "initial_attitude_rad": list(main_sc.initial_attitude),
+        "initial_rate_rad_s": list(main_sc.initial_rate),
+        "m1_default": defaults.m1,
+        "settling_band_rad": metrics.SETTLING_BAND,
+        "overshoot_scale_rad": float(main_sc.reference.scale()[0]),
+        "steady_state_from_s": main_sc.steady_state_from,
+        "estimation_from_s": ESTIMATION_FROM,
+        "initial_transient_s": INITIAL_TRANSIENT,
+        "step_time_s": t_step,
+        "no_overshoot_threshold_pct": NO_OVERSHOOT_PCT,
+        "clear_overshoot_threshold_pct": CLEAR_OVERSHOOT_PCT,
+        "tie_relative": TIE_REL,
+    }
+
+    p, lit = main["paper"], main["literature"]
+    main_claims = [
+        _claim("proposed settles faster than literature (3 axes)", "~0.8 s vs ~1.2 s",
+               _pair(_s(p["settling_time_s"]), _s(lit["settling_time_s"]), p["settling_time_s"],
+                     lit["settling_time_s"], "s"),
+               _lower(p["settling_time_s"], lit["settling_time_s"])),
+        _claim("proposed overshoots less than literature (roll)", "~4 % vs ~18 %",
+               _pair(f"{p['overshoot_roll_pct']:.1f}", f"{lit['overshoot_roll_pct']:.1f}", p["overshoot_roll_pct"],
+                     lit["overshoot_roll_pct"], "%"),
+               _lower(p["overshoot_roll_pct"], lit["overshoot_roll_pct"])),
+        _claim(f"proposed: saturation only in the initial transient (first {INITIAL_TRANSIENT:g} s)",
+               "only at initial transient", _saturation_summary(p), p["saturation_initial_transient_only"]),
+        _claim("literature: saturates multiple times (>= 2 intervals)", "multiple times during transient",
+               _saturation_summary(lit), lit["saturation_intervals"] >= 2),
+        _claim("proposed has the lower steady-state RMS (roll)", "0.0052 vs 0.0068 rad",
+               _pair(_rad(p["steady_state_rms_roll_rad"]), _rad(lit["steady_state_rms_roll_rad"]),
+                     p["steady_state_rms_roll_rad"], lit["steady_state_rms_roll_rad"], "rad"),
+               _lower(p["steady_state_rms_roll_rad"], lit["steady_state_rms_roll_rad"])),
+        _claim("disturbance-estimation error converges to near zero", "near zero, rapidly",
+               "rel. RMS after {:g} s: {}".format(
+                   ESTIMATION_FROM, ", ".join(f"{v:.1f} %" for v in p["disturbance_estimation_rms_rel_pct"])),
+               None),
+    ]
+
+    settle = [sweep[m1]["settling_time_s"] for m1 in M1_VALUES]
+    over = [sweep[m1]["overshoot_roll_pct"] for m1 in M1_VALUES]
+    sweep_claims = [
+        _claim(f"m1 = {m1:g}: steady-state error < {PAPER_M1[m1]['steady_state_error_below_rad']:g} rad "
+               "(max abs roll error after 5 s)",
+               f"< {PAPER_M1[m1]['steady_state_error_below_rad']:g} rad",
+               f"{_rad(sweep[m1]['steady_state_max_roll_rad'])} rad",
+               sweep[m1]["steady_state_max_roll_rad"] < PAPER_M1[m1]["steady_state_error_below_rad"])
+        for m1 in M1_VALUES
+    ] + [
+        _claim("larger m1 -> faster settling (3 axes)", "~1.5 > ~0.7 > ~0.5 s",
+               ", ".join(_s(v) for v in settle) + " s", _increasing(settle[::-1])),
+        _claim("larger m1 -> more overshoot (roll)", "~2 < ~5 < ~8 %",
+               ", ".join(f"{v:.1f}" for v in over) + " %", _increasing(over)),
+    ]
+
+    sp, sl = step["paper"], step["literature"]
+    step_claims = [
+        _claim(f"proposed: no noticeable overshoot (< {NO_OVERSHOOT_PCT:g} %, our threshold)", "none noticeable",
+               f"{sp['overshoot_roll_pct']:.1f} %", sp["overshoot_roll_pct"] < NO_OVERSHOOT_PCT),
+        _claim(f"baseline (literature): clear overshoot (> {CLEAR_OVERSHOOT_PCT:g} %, our threshold)", "clear",
+               f"{sl['overshoot_roll_pct']:.1f} %", sl["overshoot_roll_pct"] > CLEAR_OVERSHOOT_PCT),
+        _claim("proposed: errors within a smaller bound (max error after the step)", "smaller bound",
+               _pair(_rad(sp["max_error_after_t0_rad"]), _rad(sl["max_error_after_t0_rad"]),
+                     sp["max_error_after_t0_rad"], sl["max_error_after_t0_rad"], "rad"),
+               _lower(sp["max_error_after_t0_rad"], sl["max_error_after_t0_rad"])),
+        _claim("proposed: input less often at the saturation limit", "less often",
+               _pair(f"{sp['saturation_pct']:.2f}", f"{sl['saturation_pct']:.2f}", sp["saturation_pct"],
+                     sl["saturation_pct"], "% of time"),
+               _lower(sp["saturation_pct"], sl["saturation_pct"])),
+        _claim("proposed: smoother input (total variation after the step, our measure)", "smoother",
+               _pair(f"{sp['input_total_variation_Nm']:.2f}", f"{sl['input_total_variation_Nm']:.2f}",
+                     sp["input_total_variation_Nm"], sl["input_total_variation_Nm"], "N m"),
+               _lower(sp["input_total_variation_Nm"], sl["input_total_variation_Nm"])),
+    ]
+    return Results(setup, main, sweep, step, {"simulation": main_claims, "m1_sweep": sweep_claims,
+                                                  "platform_step": step_claims},
+                   runs=runs, sweep_runs=sweep_runs, step_runs=step_runs)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# formatting
+
+
+def _s(x: float) -> str:
+    """A time in s (settling), 2 decimals; ``inf`` if it never settled."""
+    return "inf" if math.isinf(x) else f"{x:.2f}"
+
+
+def _rad(x: float) -> str:
+    return f"{x:.4f}"
+
+
+def _diff(ours: float, paper: float, digits: int) -> str:
+    """``ours - paper`` and the relative difference in % of the paper's value."""
+    if math.isinf(ours):
+        return "inf"
+    return f"{ours - paper:+.{digits}f} ({100.0 * (ours - paper) / paper:+.0f} %)"
+
+
+def _saturation_summary(m: dict[str, Any]) -> str:
+    n = m["saturation_intervals"]
+    if n == 0:
+        return "never saturated"
+    word = "interval" if n == 1 else "intervals"
+    return f"{n} {word} in {m['saturation_first_s']:.2f}-{m['saturation_last_s']:.2f} s"
+
+
+def _verdict(v: bool | None) -> str:
+    return "n/a" if v is None else ("PASS" if v else "FAIL")
+
+
+@dataclass
+class Table:
+    """A titled table of strings, rendered as fixed-width text or as Markdown."""
+
+    title: str
+    headers: list[str]
+    rows: list[list[str]]
+    notes: list[str] = field(default_factory=list)
+
+    def text(self) -> str:
+        widths = [max(len(r[i]) for r in [self.headers] + self.rows) for i in range(len(self.headers))]
+
+        def line(cells: Sequence[str]) -> str:
+            return "  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip()
+
+        rule = "  ".join("-" * w for w in widths)
+        out = [self.title, "=" * len(self.title), line(self.headers), rule] + [line(r) for r in self.rows]
+        out += [f"  {n}" for n in self.notes]
+        return "\n".join(out)
+
+    def markdown(self) -> str:
+        def cell(c: str) -> str:
+            return c.replace("|", "\\|")
+
+        out = [f"### {self.title}", "", "| " + " | ".join(cell(h) for h in self.headers) + " |",
+               "|" + "|".join("---" for _ in self.headers) + "|"]
+        out += ["| " + " | ".join(cell(c) for c in r) + " |" for r in self.rows]
+        if self.notes:
+            out += [""] + [f"- {n}" for n in self.notes]
+        return "\n".join(out)
+
+
+def _claims_table(title: str, claims: list[dict[str, Any]]) -> Table:
+    return Table(title, ["Claim", "Paper", "Ours", "Verdict"],
+                 [[c["claim"], c["paper"], c["ours"], _verdict(c["pass"])] for c in claims])
+
+
+def tables(res: Results) -> list[Table]:
+    """The reproduction's tables, in print order."""
+    m = res.main
+    ps = PAPER_SIMULATION
+    none = "-"
+
+    def rows_for(label: str, key: str, fmt: Callable[[Any], str], paper: dict[str, Any] | None,
+                 digits: int | None, approx: bool = True) -> list[list[str]]:
+        """One row per controller; ``paper`` holds the paper's value per controller ("~" if ``approx``)."""
+        rows = []
+        for i, name in enumerate(CONTROLLERS):
+            ours = m[name][key]
+            pv = paper.get(name) if paper else None
+            pcell = none if pv is None else (pv if isinstance(pv, str) else f"{'~' if approx else ''}{pv:g}")
+            dcell = _diff(ours, pv, digits) if (digits is not None and isinstance(pv, (int, float))) else ""
+            rows.append([label if i == 0 else "", LABELS[name], pcell, fmt(ours), dcell])
+        return rows
+
+    sim_rows: list[list[str]] = []
+    sim_rows += rows_for("Settling time, 3 axes (s)", "settling_time_s", _s, ps["settling_time_s"], 2)
+    sim_rows += rows_for("Settling time, roll only (s)", "settling_time_roll_s", _s, ps["settling_time_s"], 2)
+    sim_rows += rows_for("Max. roll overshoot (%)", "overshoot_roll_pct", lambda v: f"{v:.1f}",
+                         ps["overshoot_roll_pct"], 1)
+    sim_rows += rows_for("Saturation occurrence", "saturation_intervals",
+                         lambda v: "", ps["saturation"], None)
+    for row, name in zip(sim_rows[-3:], CONTROLLERS):
+        row[3] = _saturation_summary(m[name])
+    sim_rows += rows_for("Saturated time (%)", "saturation_pct", lambda v: f"{v:.2f}", None, None)
+    sim_rows += rows_for(f"Saturation only in first {INITIAL_TRANSIENT:g} s", "saturation_initial_transient_only",
+                         lambda v: "yes" if v else "no", None, None)
+    sim_rows += rows_for("Peak commanded torque / tau_bar", "peak_torque_ratio", lambda v: f"{v:.2f}", None, None)
+    sim_rows += rows_for("Steady-state RMS, roll (rad)", "steady_state_rms_roll_rad", _rad,
+                         ps["steady_state_rms_roll_rad"], 4, approx=False)
+    sim_rows += rows_for("Steady-state RMS, 3 axes (rad)", "steady_state_rms_rad", _rad, None, None)
+    setup = res.setup
+    sim = Table(
+        f"Paper 000, simulation table: scenario '{MAIN_SCENARIO}', seed {SEED}",
+        ["Metric", "Method", "Paper", "Ours", "Ours - paper (rel.)"],
+        sim_rows,
+        notes=[
+            f"Settling: abs(error) < {setup['settling_band_rad']:g} rad to the end; overshoot: roll error past zero "
+            f"/ {setup['overshoot_scale_rad']:g} rad; steady state: t >= {setup['steady_state_from_s']:g} s; "
+            "saturation: any commanded axis at tau_bar.",
+            "The paper has no PID; that row is ours.",
+        ],
+    )
+
+    do_rows = []
+    for axis, label in enumerate(("roll (x)", "pitch (y)", "yaw (z)")):
+        row = [label, f"{m['paper']['disturbance_rms_Nm'][axis]:.3f}"]
+        for name in OBSERVER_BASED:
+            err = m[name]["disturbance_estimation_rms_Nm"][axis]
+            rel = m[name]["disturbance_estimation_rms_rel_pct"][axis]
+            row.append(f"{err:.4f} ({rel:.1f} %)")
+        do_rows.append(row)
+    do = Table(
+        f"Paper 000, disturbance observer: RMS of d_hat - d for t >= {ESTIMATION_FROM:g} s",
+        ["Axis", "RMS of d (N m)", "proposed (N m, rel.)", "literature (N m, rel.)"],
+        do_rows,
+        notes=[f"Paper: \"{ps['disturbance_estimation']}\" (no number given)."],
+    )
+
+    sweep_rows = []
+    paper_default = {"settling_time_s": ps["settling_time_s"]["paper"], "overshoot_pct": ps["overshoot_roll_pct"]["paper"]}
+    entries = sorted([(m1, PAPER_M1[m1], res.sweep[m1]) for m1 in M1_VALUES]
+                     + [(setup["m1_default"], paper_default, m["paper"])], key=lambda x: x[0])
+    for m1, pv, ours in entries:
+        bound = pv.get("steady_state_error_below_rad")
+        sweep_rows.append([
+            f"{m1:g}" + (" (paper's gain)" if m1 == setup["m1_default"] else ""),
+            f"~{pv['settling_time_s']:g}", _s(ours["settling_time_s"]),
+            _diff(ours["settling_time_s"], pv["settling_time_s"], 2),
+            f"~{pv['overshoot_pct']:g}", f"{ours['overshoot_roll_pct']:.1f}",
+            _diff(ours["overshoot_roll_pct"], pv["overshoot_pct"], 1),
+            f"< {bound:g}" if bound is not None else "0.0052 (RMS)",
+            _rad(ours["steady_state_rms_roll_rad"]), _rad(ours["steady_state_max_roll_rad"]),
+        ])
+    sweep = Table(
+        f"Paper 000, m1 sweep: proposed controller on '{MAIN_SCENARIO}', other gains the paper's",
+        ["m1", "Settling paper (s)", "ours", "ours - paper", "Overshoot paper (%)", "ours", "ours - paper",
+         "SS error paper (rad)", "ours RMS", "ours max"],
+        sweep_rows,
+        notes=["Settling: 3 axes; overshoot: roll; steady-state (SS) error: roll, t >= "
+               f"{setup['steady_state_from_s']:g} s (RMS and max abs). The m1 = {setup['m1_default']:g} row is the "
+               "paper's simulation-table gain, for reference."],
+    )
+
+    step_rows = []
+    for name in CONTROLLERS:
+        s = res.step[name]
+        step_rows.append([LABELS[name], _s(s["settling_time_s"]), _s(s["settling_time_roll_s"]),
+                          f"{s['overshoot_roll_pct']:.1f}", _rad(s["max_error_after_t0_rad"]),
+                          f"{s['saturation_pct']:.2f}", str(s["saturation_intervals"]),
+                          f"{s['peak_torque_ratio']:.2f}", f"{s['input_total_variation_Nm']:.2f}",
+                          _rad(s["steady_state_rms_roll_rad"])])
+    step = Table(
+        f"Paper 000, platform-test analogue: scenario '{STEP_SCENARIO}' (roll step of "
+        f"{get_scenario(STEP_SCENARIO).reference.scale()[0]:g} rad at t0 = {setup['step_time_s']:g} s)",
+        ["Method", "Settling 3 axes (s)", "Settling roll (s)", "Overshoot (%)", "Max error (rad)",
+         "Saturated (%)", "Sat. intervals", "Peak torque / tau_bar", "Input TV (N m)", "SS RMS roll (rad)"],
+        step_rows,
+        notes=["Settling and overshoot counted from t0; max error and input total variation (TV) over t >= t0. "
+               "The paper reports this experiment only qualitatively (claims below)."],
+    )
+    return [
+        sim, do, _claims_table("Paper 000, simulation claims", res.claims["simulation"]),
+        sweep, _claims_table("Paper 000, m1 sweep claims", res.claims["m1_sweep"]),
+        step, _claims_table("Paper 000, platform-test claims (on our step scenario)", res.claims["platform_step"]),
+    ]
+
+
+def _setup_lines(res: Results) -> list[str]:
+    s = res.setup
+    return [
+        f"env {s['env_id']}, seed {s['seed']}, {s['duration_s']:g} s at a {1000 * s['control_period_s']:g} ms "
+        "control period",
+        f"our choices (the paper gives none): tau_bar = {s['torque_limit_Nm']:g} N m per axis, "
+        f"virtual-law limit alpha_bar_d = {s['virtual_limit_rad_s']:g} rad/s, "
+        f"initial attitude {s['initial_attitude_rad']} rad at rest; "
+        f"step scenario: our reading of the platform test",
+        "proposed = finite-time command-filtered backstepping with virtual-law saturation; literature = the same "
+        "without it (our reading, RECOVERED.md 5.3); PID = our cascaded PID",
+    ]
+
+
+def text_report(res: Results) -> str:
+    """The whole plain-text report (what goes to stdout)."""
+    head = f"Paper 000: {TITLE}"
+    parts = [head, "-" * len(head)] + _setup_lines(res)
+    for table in tables(res):
+        parts += ["", table.text()]
+    return "\n".join(parts)
+
+
+def markdown_report(res: Results) -> str:
+    """The Markdown section that docs/REPRODUCTION.md includes."""
+    out = [
+        f"## Paper 000: {TITLE}",
+        "",
+        "Regenerate this section (and the numbers and figures) with:",
+        "",
+        "```",
+        "uavgym reproduce 000 --markdown FILE [--json FILE] [--plot DIR]",
+        "```",
+        "",
+        "(or `python -m uavgym.cli reproduce 000 ...`). Every number under \"Ours\" comes from that run.",
+        "",
+    ]
+    out += [f"- {line}" for line in _setup_lines(res)]
+    out += [
+        "- Metric definitions are ours (module docstring of `baselines/reproduction/paper000.py`); the paper "
+        "gives only the settling band.",
+    ]
+    for table in tables(res):
+        out += ["", table.markdown()]
+    return "\n".join(out) + "\n"
+
+
+def _jsonable(x: Any) -> Any:
+    """Plain JSON values: numpy scalars/arrays to floats/lists, inf to ``"inf"``, nan to null."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        v = float(x)
+        if math.isnan(v):
+            return None
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return v
+    return x
+
+
+def json_report(res: Results) -> dict[str, Any]:
+    """All numbers, the paper's values beside them, and the claims (conventions in the module docstring)."""
+    return _jsonable({
+        "paper": PAPER,
+        "title": TITLE,
+        "conventions": "SI units as in key names; settling time that never settled = \"inf\"; absent = null",
+        "setup": res.setup,
+        "simulation": {"scenario": MAIN_SCENARIO, "paper_values": PAPER_SIMULATION, "ours": res.main,
+                       "claims": res.claims["simulation"]},
+        "m1_sweep": {"scenario": MAIN_SCENARIO, "paper_values": {f"{k:g}": v for k, v in PAPER_M1.items()},
+                     "ours": {f"{k:g}": v for k, v in res.sweep.items()}, "claims": res.claims["m1_sweep"]},
+        "platform_step": {"scenario": STEP_SCENARIO, "t0_s": res.setup["step_time_s"],
+                          "paper_values": PAPER_PLATFORM, "ours": res.step, "claims": res.claims["platform_step"]},
+    })
+
+
+# ----------------------------------------------------------------------------------------------------------
+# plots
+
+
+def plot(res: Results, plot_dir: str | os.PathLike[str]) -> list[str]:
+    """Write the PNGs into ``plot_dir`` and return their paths (matplotlib imported here, Agg backend).
+
+    ``paper_attitude.png``, ``paper_tracking_error.png`` (with the settling band), ``paper_torque.png``
+    (commanded torque with the tau_bar band), ``paper_disturbance.png`` (d and the two estimates): proposed
+    vs literature on ``paper``; ``step_roll.png``: the three controllers on ``paper-step``;
+    ``m1_sweep.png``: roll error of the m1 sweep. Angles in rad, torques in N m.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(plot_dir, exist_ok=True)
+    tau_bar = res.setup["torque_limit_Nm"]
+    band = res.setup["settling_band_rad"]
+    axes_names = ("roll phi", "pitch theta", "yaw psi")
+    colors = {"paper": "tab:blue", "literature": "tab:red", "pid": "tab:green"}
+    written: list[str] = []
+
+    def save(fig: Any, name: str) -> None:
+        path = os.path.join(os.fspath(plot_dir), name)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+
+    runs = res.runs
+    pair = OBSERVER_BASED
+
+    fig, ax = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    for i in range(3):
+        ax[i].plot(runs["paper"]["time"], runs["paper"]["reference"][:, i], "k--", lw=1.2, label="reference")
+        for name in pair:
+            ax[i].plot(runs[name]["time"], runs[name]["attitude"][:, i], color=colors[name], lw=1.0, label=LABELS[name])
+        ax[i].set_ylabel(f"{axes_names[i]} (rad)")
+        ax[i].grid(alpha=0.3)
+    ax[0].legend(loc="upper right")
+    ax[0].set_title(f"Paper 000, scenario '{MAIN_SCENARIO}': attitude vs reference")
+    ax[-1].set_xlabel("time (s)")
+    save(fig, "paper_attitude.png")
+
+    fig, ax = plt.subplots(3, 2, figsize=(11, 7), sharex="col", gridspec_kw={"width_ratios": [2, 1]})
+    for i in range(3):
+        for col, tmax in enumerate((None, 3.0)):
+            a = ax[i, col]
+            for name in pair:
+                t, e = runs[name]["time"], runs[name]["tracking_error"][:, i]
+                keep = slice(None) if tmax is None else t <= tmax
+                a.plot(t[keep], e[keep], color=colors[name], lw=1.0, label=LABELS[name])
+            a.axhspan(-band, band, color="0.85", zorder=0, label=f"+-{band:g} rad band")
+            a.grid(alpha=0.3)
+        ax[i, 0].set_ylabel(f"{axes_names[i]} error (rad)")
+    ax[0, 0].legend(loc="upper right")
+    ax[0, 0].set_title("tracking error, whole run")
+    ax[0, 1].set_title("first 3 s")
+    ax[-1, 0].set_xlabel("time (s)")
+    ax[-1, 1].set_xlabel("time (s)")
+    save(fig, "paper_tracking_error.png")
+
+    fig, ax = plt.subplots(3, 2, figsize=(11, 7), sharex="col", gridspec_kw={"width_ratios": [2, 1]})
+    for i in range(3):
+        for col, tmax in enumerate((None, 3.0)):
+            a = ax[i, col]
+            for name in pair:
+                t = runs[name]["time"][:-1]
+                u = runs[name]["commanded_input"][:, i]
+                keep = slice(None) if tmax is None else t <= tmax
+                a.step(t[keep], u[keep], where="post", color=colors[name], lw=1.0, label=LABELS[name])
+            for s in (-tau_bar, tau_bar):
+                a.axhline(s, color="k", ls=":", lw=1.0)
+            a.grid(alpha=0.3)
+        ax[i, 0].set_ylabel(f"tau_{'xyz'[i]} (N m)")
+    ax[0, 0].plot([], [], "k:", label=f"+-tau_bar = {tau_bar:g} N m")
+    ax[0, 0].legend(loc="upper right")
+    ax[0, 0].set_title("commanded torque (before saturation), whole run")
+    ax[0, 1].set_title("first 3 s")
+    ax[-1, 0].set_xlabel("time (s)")
+    ax[-1, 1].set_xlabel("time (s)")
+    save(fig, "paper_torque.png")
+
+    fig, ax = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    for i in range(3):
+        t = runs["paper"]["time"]
+        ax[i].plot(t, runs["paper"]["disturbance"][:, i], "k-", lw=1.5, label="true d")
+        for name, ls in zip(pair, ("-", "--")):
+            ax[i].plot(runs[name]["estimate_time"], runs[name]["estimate"][:, i], ls, color=colors[name], lw=1.0,
+                       label=f"d_hat, {LABELS[name]}")
+        ax[i].set_ylabel(f"d_{'xyz'[i]} (N m)")
+        ax[i].grid(alpha=0.3)
+    ax[0].legend(loc="upper right")
+    ax[0].set_title("disturbance and its estimate (the two observers see the same d)")
+    ax[-1].set_xlabel("time (s)")
+    save(fig, "paper_disturbance.png")
+
+    steps = res.step_runs
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    tmax = 5.0
+    t = steps["paper"]["time"]
+    keep = t <= tmax
+    ax[0].plot(t[keep], steps["paper"]["reference"][keep, 0], "k--", lw=1.2, label="reference")
+    for name in CONTROLLERS:
+        t = steps[name]["time"]
+        keep = t <= tmax
+        ax[0].plot(t[keep], steps[name]["attitude"][keep, 0], color=colors[name], lw=1.0, label=LABELS[name])
+        tu = t[:-1]
+        ku = tu <= tmax
+        ax[1].step(tu[ku], steps[name]["commanded_input"][ku, 0], where="post", color=colors[name], lw=1.0)
+    for s in (-tau_bar, tau_bar):
+        ax[1].axhline(s, color="k", ls=":", lw=1.0)
+    ax[0].set_ylabel("roll phi (rad)")
+    ax[1].set_ylabel("tau_x commanded (N m)")
+    ax[0].legend(loc="lower right")
+    ax[0].set_title(f"scenario '{STEP_SCENARIO}': roll step (first {tmax:g} s)")
+    ax[-1].set_xlabel("time (s)")
+    for a in ax:
+        a.grid(alpha=0.3)
+    save(fig, "step_roll.png")
+
+    fig, ax = plt.subplots(1, 1, figsize=(9, 4))
+    series = [(res.setup["m1_default"], runs["paper"])] + sorted(res.sweep_runs.items())
+    for m1, run in sorted(series, key=lambda x: x[0]):
+        t = run["time"]
+        keep = t <= 3.0
+        ax.plot(t[keep], run["tracking_error"][keep, 0], lw=1.0, label=f"m1 = {m1:g}")
+    ax.axhspan(-band, band, color="0.85", zorder=0)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("roll error (rad)")
+    ax.set_title(f"m1 sweep on '{MAIN_SCENARIO}' (proposed controller), first 3 s")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    save(fig, "m1_sweep.png")
+    return written
+
+
+# ----------------------------------------------------------------------------------------------------------
+# entry point
+
+
+def run(json_path: str | os.PathLike[str] | None = None, plot_dir: str | os.PathLike[str] | None = None,
+        markdown_path: str | os.PathLike[str] | None = None) -> int:
+    """Run paper 000's reproduction, print the tables, write the requested files; return 0.
+
+    Claims that fail are findings, not errors: the exit code stays 0.
+    """
+    start = time.perf_counter()
+    res = compute()
+    print(text_report(res))
+    written = []
+    if json_path is not None:
+        with open(json_path, "w", encoding="utf-8") as fh:
+            json.dump(json_report(res), fh, indent=2)
+            fh.write("\n")
+        written.append(os.fspath(json_path))
+    if markdown_path is not None:
+        with open(markdown_path, "w", encoding="utf-8") as fh:
+            fh.write(markdown_report(res))
+        written.append(os.fspath(markdown_path))
+    if plot_dir is not None:
+        written += plot(res, plot_dir)
+    everything = ([(f"{MAIN_SCENARIO}/{k}", v) for k, v in res.main.items()]
+                  + [(f"{MAIN_SCENARIO}/m1={k:g}", v) for k, v in res.sweep.items()]
+                  + [(f"{STEP_SCENARIO}/{k}", v) for k, v in res.step.items()])
+    terminated = [f"{k}: {v['termination']}" for k, v in everything if v["termination"]]
+    if terminated:
+        print("\nWARNING: episodes ended early: " + "; ".join(terminated))
+    print(f"\n{len(written)} file(s) written" + (": " + ", ".join(written) if written else ""))
+    print(f"done in {time.perf_counter() - start:.1f} s")
+    sys.stdout.flush()
+    return 0

@@ -1,0 +1,320 @@
+"""Evaluate any set of controllers on one scenario over seeds, with paired comparisons against a reference.
+
+Every controller sees the same seeds, so the same initial states, disturbances and model mismatch; the
+change of a metric against the reference controller is computed per seed and summarised by its mean and
+a Student-t confidence interval over seeds (a paired comparison). ``uavgym evaluate`` is the CLI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import gymnasium as gym
+import numpy as np
+
+from uavgym.control import ControllerFactory
+from uavgym.rollout import rollout
+
+
+def paired_difference(values: np.ndarray, reference: np.ndarray, confidence: float = 0.95) -> dict[str, float]:
+    """Mean of ``values - reference`` over paired seeds with a two-sided Student-t confidence interval.
+
+    :return: ``mean``, ``low``, ``high`` (the interval; equal to the mean for one seed or no spread) and
+        ``relative`` (mean difference / mean of the reference; NaN if that is 0 or not finite)
+    """
+    from scipy.stats import t as student_t
+
+    values, reference = np.asarray(values, dtype=float), np.asarray(reference, dtype=float)
+    if values.shape != reference.shape or values.ndim != 1 or values.size == 0:
+        raise ValueError(f"need two equal-length 1-D samples, got {values.shape} and {reference.shape}")
+    d = values - reference
+    mean = float(np.mean(d))
+    n = d.size
+    if n > 1 and np.all(np.isfinite(d)):
+        half = float(student_t.ppf(0.5 + confidence / 2, n - 1) * np.std(d, ddof=1) / math.sqrt(n))
+    else:
+        half = 0.0 if np.all(np.isfinite(d)) else float("nan")
+    ref_mean = float(np.mean(reference))
+    relative = mean / ref_mean if np.isfinite(ref_mean) and ref_mean != 0 else float("nan")
+    return {"mean": mean, "low": mean - half, "high": mean + half, "relative": relative}
+
+
+@dataclass
+class EvaluationResult:
+    """Per-seed metric values of each controller, and their paired changes against ``reference``."""
+
+    env_id: str
+    scenario: str
+    seeds: list[int]
+    reference: str
+    values: dict[str, dict[str, np.ndarray]]
+    trajectories: dict[str, list[dict[str, Any]]] = field(default_factory=dict, repr=False)
+
+    @property
+    def controllers(self) -> list[str]:
+        return list(self.values)
+
+    @property
+    def metrics(self) -> list[str]:
+        """Metric names; a controller without a metric (no observer, say) has NaN for it."""
+        return list(next(iter(self.values.values())))
+
+    def summary(self, controller: str, metric: str) -> tuple[float, float]:
+        """Mean and sample standard deviation over seeds."""
+        v = self.values[controller][metric]
+        std = float(np.std(v, ddof=1)) if v.size > 1 and np.all(np.isfinite(v)) else 0.0
+        return float(np.mean(v)), std
+
+    def comparison(self, controller: str, metric: str, confidence: float = 0.95) -> dict[str, float]:
+        return paired_difference(self.values[controller][metric], self.values[self.reference][metric], confidence)
+
+    def to_markdown(self) -> str:
+        """Two tables: mean +- std per metric, and the paired change against the reference."""
+        head = f"**{self.env_id}**, scenario `{self.scenario}`, {len(self.seeds)} seeds ({_seed_text(self.seeds)})\n\n"
+        cols = self.metrics
+        lines = ["| controller | " + " | ".join(cols) + " |", "|---" * (len(cols) + 1) + "|"]
+        for c in self.controllers:
+            cells = []
+            for m in cols:
+                mean, std = self.summary(c, m)
+                spread = len(self.seeds) > 1 and not np.isnan(mean)
+                cells.append(f"{_fmt(mean)} ± {_fmt(std)}" if spread else _fmt(mean))
+            lines.append(f"| {c} | " + " | ".join(cells) + " |")
+        table = "\n".join(lines)
+        lines = [
+            f"Change against `{self.reference}` (paired by seed; mean [95 % CI], relative):",
+            "",
+            "| controller | " + " | ".join(cols) + " |",
+            "|---" * (len(cols) + 1) + "|",
+        ]
+        for c in self.controllers:
+            if c == self.reference:
+                continue
+            cells = []
+            for m in cols:
+                d = self.comparison(c, m)
+                rel = f" ({d['relative'] * 100:+.0f} %)" if np.isfinite(d["relative"]) else ""
+                cells.append(f"{_fmt(d['mean'], sign=True)} [{_fmt(d['low'])}, {_fmt(d['high'])}]{rel}")
+            lines.append(f"| {c} | " + " | ".join(cells) + " |")
+        return head + table + "\n\n" + "\n".join(lines) + "\n"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready numbers; non-finite values (a run that never settled) become null."""
+        out: dict[str, Any] = {
+            "env_id": self.env_id,
+            "scenario": self.scenario,
+            "seeds": self.seeds,
+            "reference": self.reference,
+            "metrics": {},
+            "comparison": {},
+        }
+        for c in self.controllers:
+            out["metrics"][c] = {}
+            for m in self.metrics:
+                mean, std = self.summary(c, m)
+                out["metrics"][c][m] = {
+                    "mean": _json_float(mean),
+                    "std": _json_float(std),
+                    "values": [_json_float(x) for x in self.values[c][m]],
+                }
+            if c != self.reference:
+                out["comparison"][c] = {
+                    m: {k: _json_float(v) for k, v in self.comparison(c, m).items()} for m in self.metrics
+                }
+        return out
+
+    def write(self, directory: str | Path) -> list[Path]:
+        """Write ``evaluation.md``, ``evaluation.csv`` (one row per controller, metric and seed) and
+        ``evaluation.json`` into ``directory``."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        md, cs, js = directory / "evaluation.md", directory / "evaluation.csv", directory / "evaluation.json"
+        md.write_text(self.to_markdown())
+        with cs.open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(["controller", "metric", "seed", "value"])
+            for c in self.controllers:
+                for m in self.metrics:
+                    for seed, v in zip(self.seeds, self.values[c][m]):
+                        writer.writerow([c, m, seed, repr(float(v))])
+        js.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        return [md, cs, js]
+
+
+def _json_float(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def _fmt(x: float, sign: bool = False) -> str:
+    if np.isnan(x):
+        return "—"
+    if not np.isfinite(x):
+        return str(x)
+    if x == 0:
+        return "0"
+    text = f"{x:+.3g}" if sign else f"{x:.3g}"
+    return text
+
+
+def _seed_text(seeds: Sequence[int]) -> str:
+    if len(seeds) > 1 and list(seeds) == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"seeds {seeds[0]}..{seeds[-1]}"
+    return "seeds " + ", ".join(map(str, seeds))
+
+
+def evaluate(
+    env_id: str,
+    controllers: Mapping[str, ControllerFactory],
+    scenario: str = "paper",
+    seeds: Sequence[int] = range(5),
+    reference: str | None = None,
+    keep_trajectories: bool = False,
+    env_kwargs: Mapping[str, Any] | None = None,
+) -> EvaluationResult:
+    """Run each controller for one episode per seed and compute the env's episode metrics.
+
+    :param env_id: a plain uavgym env id
+    :param controllers: name -> factory ``(spec, num_envs) -> Controller``
+    :param scenario: scenario name of that env
+    :param seeds: episode seeds (the same for every controller)
+    :param reference: the controller the others are compared with (default: the first)
+    :param keep_trajectories: keep the recorded episodes (for plots)
+    :param env_kwargs: extra ``gym.make`` arguments
+    """
+    if not controllers:
+        raise ValueError("no controllers to evaluate")
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError("need at least one seed")
+    reference = reference or next(iter(controllers))
+    if reference not in controllers:
+        raise ValueError(f"reference {reference!r} is not among the controllers {list(controllers)}")
+    env = gym.make(env_id, scenario=scenario, **dict(env_kwargs or {}))
+    base = env.unwrapped
+    values: dict[str, dict[str, list[float]]] = {}
+    trajectories: dict[str, list[dict[str, Any]]] = {}
+    for name, factory in controllers.items():
+        controller = factory(base.control_spec, 1)
+        values[name] = {}
+        for seed in seeds:
+            trajectory = rollout(env, controller, seed=seed)
+            for metric, value in base.episode_metrics(trajectory).items():
+                values[name].setdefault(metric, []).append(float(value))
+            if keep_trajectories:
+                trajectories.setdefault(name, []).append(trajectory)
+    env.close()
+    names: list[str] = []
+    for mv in values.values():
+        names += [m for m in mv if m not in names]
+    nan = [float("nan")] * len(seeds)
+    arrays = {c: {m: np.asarray(mv.get(m, nan)) for m in names} for c, mv in values.items()}
+    return EvaluationResult(env_id, scenario, seeds, reference, arrays, trajectories)
+
+
+def plot(result: EvaluationResult, directory: str | Path) -> list[Path]:
+    """Bar charts of each metric (mean and 95 % CI of the change against the reference) and the tracking
+    error of every controller on the first seed. PNG files in ``directory``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = []
+    metrics = result.metrics
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.0 * len(metrics), 3.2), squeeze=False)
+    for ax, metric in zip(axes[0], metrics):
+        means = [result.summary(c, metric)[0] for c in result.controllers]
+        errs = [result.summary(c, metric)[1] for c in result.controllers]
+        ax.bar(range(len(means)), np.nan_to_num(means, posinf=0.0), yerr=errs, capsize=3)
+        ax.set_xticks(range(len(means)), result.controllers, rotation=45, ha="right", fontsize=8)
+        ax.set_title(metric, fontsize=9)
+    fig.tight_layout()
+    paths.append(directory / "metrics.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    if result.trajectories:
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        for name, runs in result.trajectories.items():
+            tr = runs[0]
+            ax.plot(tr["time"], np.linalg.norm(tr["tracking_error"], axis=1), label=name, lw=1)
+        ax.set_yscale("log")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("||tracking error||")
+        ax.set_title(f"{result.env_id} / {result.scenario}, seed {result.seeds[0]}")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        paths.append(directory / "tracking_error.png")
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+    return paths
+
+
+def resolve_controllers(env_id: str, names: Sequence[str]) -> dict[str, ControllerFactory]:
+    """Turn CLI names into factories: expert names from ``baselines``, or run directories of trained models
+    (which import ``agents``, and so torch, only then)."""
+    from baselines import EXPERTS, base_env_id, controller_names
+    from uavgym.control import resolve
+
+    table = EXPERTS.get(base_env_id(env_id), {})
+    out: dict[str, ControllerFactory] = {}
+    for name in names:
+        if name in table:
+            out[name] = resolve(table[name])
+        elif Path(name).is_dir():
+            from agents.policy import controller_factory
+
+            out[Path(name).name] = controller_factory(name)
+        else:
+            raise ValueError(
+                f"unknown controller {name!r}: not an expert of {env_id} ({', '.join(controller_names(env_id))}) "
+                "and not a training run directory"
+            )
+    return out
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--env", default="uavgym/QuadrotorAttitude-v0", help="plain env id")
+    parser.add_argument("--scenario", default="paper")
+    parser.add_argument(
+        "--controllers", nargs="+", default=["paper", "literature", "pid"],
+        help="expert names and/or training run directories",
+    )
+    parser.add_argument("--reference", default=None, help="controller to compare against (default: the first)")
+    parser.add_argument("--seeds", type=int, default=5, help="number of seeds")
+    parser.add_argument("--seed-start", type=int, default=1000, help="first seed")
+    parser.add_argument("--out", metavar="DIR", help="write evaluation.md/.csv/.json into DIR")
+    parser.add_argument("--plot", metavar="DIR", help="write comparison plots into DIR")
+
+
+def main(args: argparse.Namespace) -> int:
+    import uavgym  # noqa: F401
+
+    if args.seeds < 1:
+        raise SystemExit("--seeds must be >= 1")
+    if args.env not in gym.registry:
+        raise SystemExit(f"unknown env id {args.env!r}")
+    controllers = resolve_controllers(args.env, args.controllers)
+    result = evaluate(
+        args.env,
+        controllers,
+        scenario=args.scenario,
+        seeds=range(args.seed_start, args.seed_start + args.seeds),
+        reference=Path(args.reference).name if args.reference else None,
+        keep_trajectories=bool(args.plot),
+    )
+    print(result.to_markdown())
+    if args.out:
+        for path in result.write(args.out):
+            print(f"wrote {path}")
+    if args.plot:
+        for path in plot(result, args.plot):
+            print(f"wrote {path}")
+    return 0
