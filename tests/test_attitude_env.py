@@ -49,7 +49,7 @@ def test_spaces_and_registration():
     env = make()
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
     assert env.observation_space.shape == (18,) and env.observation_space.dtype == np.float32
-    assert env.spec.max_episode_steps == uavgym.ATTITUDE_STEPS == 2000
+    assert env.spec.max_episode_steps is None  # the env truncates itself at the scenario duration
     assert all(s.num_steps == 2000 for s in SCENARIOS.values())
 
 
@@ -360,5 +360,20 @@ def test_step_before_reset_raises():
 
 
 def test_render_mode_is_refused():
+    from uavgym.envs.quadrotor_attitude import QuadrotorAttitudeEnv
+
     with pytest.raises(ValueError, match="render"):
-        make(render_mode="human")
+        QuadrotorAttitudeEnv(render_mode="human")
+
+
+def test_longer_scenario_is_not_cut_by_the_registered_time_limit():
+    scenario = dataclasses.replace(SCENARIOS["nominal"], name="long", duration=20.5, initial_attitude=(0.0, 0.0, 0.0))
+    assert scenario.num_steps == 2050
+    env = make(scenario=scenario)
+    env.reset(seed=0)
+    zero = np.zeros(3, np.float32)
+    for k in range(1, 2100):
+        _, _, terminated, truncated, _ = env.step(zero)
+        if terminated or truncated:
+            break
+    assert k == 2050

@@ -11,10 +11,10 @@ Env ids:
 
 from gymnasium.envs.registration import register, registry
 
-__version__ = "0.1.0"
+# No id is registered with ``max_episode_steps``: every env truncates itself at its scenario's duration
+# (2000 steps for the built-in attitude scenarios), so a longer custom scenario is not cut short.
 
-ATTITUDE_STEPS = 2000
-"""Episode length of the attitude env's scenarios: 20 s at the 10 ms control period."""
+__version__ = "0.1.0"
 
 
 def _register(id: str, **kwargs) -> None:
@@ -25,7 +25,6 @@ def _register(id: str, **kwargs) -> None:
 _register(
     "uavgym/QuadrotorAttitude-v0",
     entry_point="uavgym.envs.quadrotor_attitude:QuadrotorAttitudeEnv",
-    max_episode_steps=ATTITUDE_STEPS,
 )
 
 _register(

@@ -44,7 +44,7 @@ def rollout(env: gym.Env, controller: Controller, seed: int | None = None) -> di
         rewards.append(float(reward))
         inputs["applied_input"].append(info["applied_input"])
         inputs["commanded_input"].append(u)
-        inputs["saturated"].append(np.abs(u) >= np.asarray(spec.input_high))
+        inputs["saturated"].append((u >= spec.input_high) | (u <= spec.input_low))
         for k in samples:
             samples[k].append(np.asarray(info[k]))
         if terminated or truncated:

@@ -44,6 +44,10 @@ Metric definitions (ours, from :mod:`uavgym.metrics`; the paper defines none bey
 - *input total variation* (N m): sum over periods and axes of |tau_k+1 - tau_k| of the applied torque,
   from t0 on: our measure of how smooth the input is.
 
+Claims of the form "A is lower / faster / less often than B" pass only if the difference exceeds
+:data:`TIE_REL` (1 %) of the larger number; closer is reported as a tie and fails. The paper's vague words
+("no noticeable", "clear") get our thresholds :data:`NO_OVERSHOOT_PCT` and :data:`CLEAR_OVERSHOOT_PCT`.
+
 JSON conventions (``--json``): SI units as in the key names (``_s``, ``_rad``, ``_Nm``, ``_pct``); plain
 floats; an infinite settling time is written as the string ``"inf"`` (``float("inf")`` parses it); absent
 quantities (no observer, never saturated) are ``null``; claim verdicts are ``true`` / ``false``, or ``null``
@@ -140,7 +144,10 @@ def _simulate(scenario: str, controller: str, gains: BacksteppingGains | None = 
     env = gym.make(ENV_ID, scenario=scenario)
     try:
         spec = env.unwrapped.control_spec
-        ctrl = FiniteTimeBackstepping(spec, 1, gains) if gains is not None else make_controller(ENV_ID, controller, spec)
+        if gains is not None:
+            ctrl = FiniteTimeBackstepping(spec, 1, gains)
+        else:
+            ctrl = make_controller(ENV_ID, controller, spec)
         return rollout(env, ctrl, seed=SEED)
     finally:
         env.close()
@@ -247,6 +254,12 @@ def compute() -> Results:
     tau_bar = float(params.torque_limit)
     defaults = BacksteppingGains()
     t_step = float(getattr(step_sc.reference, "t_start", 0.0))
+    t_grid = np.arange(main_sc.num_steps + 1) * main_sc.control_period
+
+    def peak_rate(sc: AttitudeScenario) -> float:
+        """max over the run of abs(dTheta_d/dt) (rad/s): W = I at zero attitude, so this is Theorem 1's
+        lower bound on alpha_bar_d for a roll-only reference."""
+        return float(np.max(np.abs(sc.reference(t_grid)[:, 1, :])))
 
     runs = {name: _simulate(MAIN_SCENARIO, name) for name in CONTROLLERS}
     main = {name: measure(run, main_sc, tau_bar) for name, run in runs.items()}
@@ -275,6 +288,7 @@ def compute() -> Results:
         "no_overshoot_threshold_pct": NO_OVERSHOOT_PCT,
         "clear_overshoot_threshold_pct": CLEAR_OVERSHOOT_PCT,
         "tie_relative": TIE_REL,
+        "peak_reference_rate_rad_s": {MAIN_SCENARIO: peak_rate(main_sc), STEP_SCENARIO: peak_rate(step_sc)},
     }
 
     p, lit = main["paper"], main["literature"]
@@ -369,6 +383,19 @@ def _saturation_summary(m: dict[str, Any]) -> str:
     return f"{n} {word} in {m['saturation_first_s']:.2f}-{m['saturation_last_s']:.2f} s"
 
 
+def _rate_note(setup: dict[str, Any], scenario: str) -> str:
+    """Whether the reference's peak rate exceeds the virtual-law limit (Theorem 1 asks alpha_bar_d >= it)."""
+    peak, limit = setup["peak_reference_rate_rad_s"][scenario], setup["virtual_limit_rad_s"]
+    if limit is None:
+        return f"Peak reference rate {peak:.2f} rad/s; no virtual-law limit."
+    if peak > limit:
+        return (f"Peak reference rate {peak:.2f} rad/s > alpha_bar_d = {limit:g} rad/s: the rate part of "
+                "Theorem 1's condition does not hold here, and the saturated virtual law caps the proposed "
+                "controller's rate.")
+    return (f"Peak reference rate {peak:.2f} rad/s <= alpha_bar_d = {limit:g} rad/s (the rate part of "
+            "Theorem 1's condition holds).")
+
+
 def _verdict(v: bool | None) -> str:
     return "n/a" if v is None else ("PASS" if v else "FAIL")
 
@@ -454,6 +481,7 @@ def tables(res: Results) -> list[Table]:
             f"/ {setup['overshoot_scale_rad']:g} rad; steady state: t >= {setup['steady_state_from_s']:g} s; "
             "saturation: any commanded axis at tau_bar.",
             "The paper has no PID; that row is ours.",
+            _rate_note(setup, MAIN_SCENARIO),
         ],
     )
 
@@ -473,7 +501,8 @@ def tables(res: Results) -> list[Table]:
     )
 
     sweep_rows = []
-    paper_default = {"settling_time_s": ps["settling_time_s"]["paper"], "overshoot_pct": ps["overshoot_roll_pct"]["paper"]}
+    paper_default = {"settling_time_s": ps["settling_time_s"]["paper"],
+                     "overshoot_pct": ps["overshoot_roll_pct"]["paper"]}
     entries = sorted([(m1, PAPER_M1[m1], res.sweep[m1]) for m1 in M1_VALUES]
                      + [(setup["m1_default"], paper_default, m["paper"])], key=lambda x: x[0])
     for m1, pv, ours in entries:
@@ -512,7 +541,8 @@ def tables(res: Results) -> list[Table]:
          "Saturated (%)", "Sat. intervals", "Peak torque / tau_bar", "Input TV (N m)", "SS RMS roll (rad)"],
         step_rows,
         notes=["Settling and overshoot counted from t0; max error and input total variation (TV) over t >= t0. "
-               "The paper reports this experiment only qualitatively (claims below)."],
+               "The paper reports this experiment only qualitatively (claims below).",
+               _rate_note(setup, STEP_SCENARIO)],
     )
     return [
         sim, do, _claims_table("Paper 000, simulation claims", res.claims["simulation"]),
