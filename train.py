@@ -35,6 +35,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--eval-scenario", default=d.eval_scenario)
     p.add_argument("--eval-seeds", type=int, default=d.eval_seeds)
     p.add_argument("--error-scale", type=float, default=d.error_scale, help="reward's error scale (rad)")
+    p.add_argument("--error-shape", default=d.error_shape, help="reward's error cost: quadratic or log")
     p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every, help="agent steps")
     p.add_argument("--out", default="runs", help="parent directory of runs (default: %(default)s)")
     p.add_argument("--name", default=None, help="run name (default: <algo>-<residual|pure>-<seed>-<time>)")
@@ -59,6 +60,7 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
         eval_seeds=args.eval_seeds,
         checkpoint_every=args.checkpoint_every,
         error_scale=args.error_scale,
+        error_shape=args.error_shape,
     )
 
 

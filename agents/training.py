@@ -28,7 +28,7 @@ def make_env(config: RunConfig, scenario: str | None = None) -> gym.Env:
     env = gym.make(
         config.env_id,
         scenario=scenario or config.train_scenario,
-        reward=TrackingReward(error_scale=config.error_scale),
+        reward=TrackingReward(error_scale=config.error_scale, error_shape=config.error_shape),
     )
     if config.residual:
         env = ResidualWrapper(

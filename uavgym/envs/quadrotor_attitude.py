@@ -175,7 +175,7 @@ class AttitudeBatch:
         w = self.reward_weights
         err = np.nan_to_num(info["tracking_error"], nan=0.0, posinf=0.0, neginf=0.0)
         reward = -(
-            np.sum(err**2, axis=1) / w.error_scale**2
+            w.error_cost(err)
             + w.effort * np.mean((applied / limit) ** 2, axis=1)
             + w.saturation * np.mean(sat_mask, axis=1)
         )
