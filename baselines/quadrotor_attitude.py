@@ -116,6 +116,10 @@ class FiniteTimeBackstepping:
         rhs = ref_rate - g.d1 * z1 - g.m1 * signed_power(gamma1, 2 * g.p - 1)
         return np.linalg.solve(W, rhs[..., None])[..., 0]
 
+    def _rate_feedback(self, z2: np.ndarray, gamma2: np.ndarray) -> np.ndarray:
+        g = self.gains
+        return g.d2 * z2 + g.m2 * signed_power(gamma2, 2 * g.p - 1)
+
     def act(self, m: Measurement) -> np.ndarray:
         g, dt, J = self.gains, self.spec.dt, self.J
         attitude, omega = m.y[:, :3], m.y[:, 3:]
@@ -139,7 +143,7 @@ class FiniteTimeBackstepping:
         z2 = omega - alpha
         gamma2 = z2 - self.kappa2
         WTz1 = np.einsum("nij,nj->ni", WT, z1)
-        tau = gyro - d_hat + J * (alpha_dot - g.d2 * z2 - g.m2 * signed_power(gamma2, 2 * g.p - 1) - WTz1)
+        tau = gyro - d_hat + J * (alpha_dot - self._rate_feedback(z2, gamma2) - WTz1)
 
         kappa1_dot = (
             -g.d1 * self.kappa1
@@ -164,6 +168,29 @@ class LiteratureBackstepping(FiniteTimeBackstepping):
     @classmethod
     def default_gains(cls) -> BacksteppingGains:
         return replace(BacksteppingGains(), virtual_limit=None)
+
+
+class PrintedLawBackstepping(FiniteTimeBackstepping):
+    """Paper 000's expert with its virtual and actual control laws taken literally, as printed:
+
+        alpha_d = W^-1 (Theta_d_dot - m1 [z1]^p - [gamma1]^(2p-1))
+        tau = omega x J omega - d_hat + J (alpha_dot - m2 [gamma2]^p - [gamma2]^(2p-1) - W^T z1)
+
+    (with RECOVERED.md's reading [z2] -> [gamma2] of the last power). Everything else is the expert's.
+    It is not a usable controller: the outer gain is ~3.4 1/s and the inner ~1.6 1/s, too weak for the
+    0.5 N m disturbances. It is here so that ``uavgym reproduce 000`` can show why we read the gains as
+    :class:`FiniteTimeBackstepping` does.
+    """
+
+    def _virtual_law(self, W: np.ndarray, z1: np.ndarray, ref_rate: np.ndarray) -> np.ndarray:
+        g = self.gains
+        gamma1 = z1 - self.kappa1
+        rhs = ref_rate - g.m1 * signed_power(z1, g.p) - signed_power(gamma1, 2 * g.p - 1)
+        return np.linalg.solve(W, rhs[..., None])[..., 0]
+
+    def _rate_feedback(self, z2: np.ndarray, gamma2: np.ndarray) -> np.ndarray:
+        g = self.gains
+        return g.m2 * signed_power(gamma2, g.p) + signed_power(gamma2, 2 * g.p - 1)
 
 
 @dataclass(frozen=True)

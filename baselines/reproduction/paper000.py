@@ -69,7 +69,7 @@ import numpy as np
 
 import uavgym  # noqa: F401  (registers the env ids)
 from baselines import make_controller
-from baselines.quadrotor_attitude import BacksteppingGains, FiniteTimeBackstepping
+from baselines.quadrotor_attitude import BacksteppingGains, FiniteTimeBackstepping, PrintedLawBackstepping
 from uavgym import metrics
 from uavgym.rollout import rollout
 from uavgym.scenarios.quadrotor_attitude import AttitudeScenario, get_scenario
@@ -140,11 +140,13 @@ PAPER_PLATFORM = {
 
 def _simulate(scenario: str, controller: str, gains: BacksteppingGains | None = None) -> dict[str, Any]:
     """One recorded episode (:func:`uavgym.rollout.rollout`) of a named controller, or of the expert with
-    ``gains``, on ``scenario``."""
+    ``gains``, on ``scenario``; ``controller="printed"`` is :class:`PrintedLawBackstepping`."""
     env = gym.make(ENV_ID, scenario=scenario)
     try:
         spec = env.unwrapped.control_spec
-        if gains is not None:
+        if controller == "printed":
+            ctrl = PrintedLawBackstepping(spec, 1)
+        elif gains is not None:
             ctrl = FiniteTimeBackstepping(spec, 1, gains)
         else:
             ctrl = make_controller(ENV_ID, controller, spec)
@@ -214,6 +216,7 @@ class Results:
     sweep: dict[float, dict[str, Any]]
     step: dict[str, dict[str, Any]]
     claims: dict[str, list[dict[str, Any]]]
+    printed: dict[str, Any] = field(default_factory=dict)
     runs: dict[str, dict[str, Any]] = field(default_factory=dict)
     sweep_runs: dict[float, dict[str, Any]] = field(default_factory=dict)
     step_runs: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -350,9 +353,10 @@ def compute() -> Results:
                      sp["input_total_variation_Nm"], sl["input_total_variation_Nm"], "N m"),
                _lower(sp["input_total_variation_Nm"], sl["input_total_variation_Nm"])),
     ]
+    printed = measure(_simulate(MAIN_SCENARIO, "printed"), main_sc, tau_bar)
     return Results(setup, main, sweep, step, {"simulation": main_claims, "m1_sweep": sweep_claims,
                                                   "platform_step": step_claims},
-                   runs=runs, sweep_runs=sweep_runs, step_runs=step_runs)
+                   printed=printed, runs=runs, sweep_runs=sweep_runs, step_runs=step_runs)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -544,8 +548,18 @@ def tables(res: Results) -> list[Table]:
                "The paper reports this experiment only qualitatively (claims below).",
                _rate_note(setup, STEP_SCENARIO)],
     )
+    reading = Table(
+        f"Paper 000, reading of the control laws: scenario '{MAIN_SCENARIO}'",
+        ["Control laws", "Settling 3 axes (s)", "Overshoot (%)", "SS RMS roll (rad)", "Paper SS RMS (rad)"],
+        [[label, _s(r["settling_time_s"]), f"{r['overshoot_roll_pct']:.1f}", _rad(r["steady_state_rms_roll_rad"]),
+          _rad(ps["steady_state_rms_roll_rad"]["paper"])]
+         for label, r in (("ours (d_i linear gains, as the paper's Lyapunov bound needs)", m["paper"]),
+                          ("as printed (m1 on z1, unit gain on gamma1; m2 and unit gain on gamma2)", res.printed))],
+        notes=["Both rows: the paper's gains, the same observer, filter, compensation signals and limits; "
+               "only alpha_d and tau differ (baselines.quadrotor_attitude.PrintedLawBackstepping)."],
+    )
     return [
-        sim, do, _claims_table("Paper 000, simulation claims", res.claims["simulation"]),
+        sim, do, reading, _claims_table("Paper 000, simulation claims", res.claims["simulation"]),
         sweep, _claims_table("Paper 000, m1 sweep claims", res.claims["m1_sweep"]),
         step, _claims_table("Paper 000, platform-test claims (on our step scenario)", res.claims["platform_step"]),
     ]
@@ -595,7 +609,45 @@ def markdown_report(res: Results) -> str:
     ]
     for table in tables(res):
         out += ["", table.markdown()]
+    out += ["", DISCUSSION.strip()]
     return "\n".join(out) + "\n"
+
+
+DISCUSSION = """
+### Where ours differs from the paper, and why we think so
+
+- **The paper is a rewrite without an initial state, tau_bar, virtual-law limit or comparison method.**
+  All four are our choices (above), so absolute settling times and overshoots are not expected to match;
+  the comparisons between methods are what we check.
+- **Settling is faster than the paper's ~0.8 s / ~1.2 s.** We read the gains so that d1, d2 are the linear
+  gains of the compensated errors, which is what the paper's own Lyapunov bound
+  (V2_dot <= -sum d_i ||gamma_i||^2 + m_i ||gamma_i||^(2p) + B) requires (`FiniteTimeBackstepping`
+  docstring). With d1 = 15.6 and d2 = 28.1 the loops are fast. Taken literally, the printed laws give an
+  outer gain of ~3.4 1/s and an inner one of ~1.6 1/s: the "reading of the control laws" table shows that
+  version never settling, with a steady-state error two orders of magnitude above the paper's 0.0052 rad,
+  so the printed form cannot be what produced the paper's numbers.
+- **The comparison method overshoots far more (tens of % instead of ~18 %).** Without virtual-law saturation
+  the command filter is started on a virtual control of ~1.8 rad/s (the 0.1 rad initial roll error times
+  the outer gain) and the Levant filter with the paper's small gains (rho1 = 5.24, rho2 = 2.12) lets the
+  rate command ring; the saturated version never asks for more than 0.3 rad/s. The direction of the
+  paper's claim holds, with a larger margin.
+- **Steady-state RMS is the same for both backstepping controllers.** Once the virtual law is inside its
+  limit the two controllers are the same equations; the remaining error comes from the observer's lag on
+  the sinusoidal disturbances (the PI momentum observer estimates a 1 rad/s sinusoid with ~9 % error). The
+  paper's 0.0052 vs 0.0068 rad difference cannot come from the virtual-law saturation alone in our
+  reading.
+- **Saturation.** With tau_bar = 0.8 N m the expert never saturates (its largest command is ~0.6 tau_bar)
+  and the comparison method saturates once, in the first instants. No tau_bar above the 0.5 N m
+  disturbance makes the expert saturate "only at the initial transient", because its initial command is
+  smaller than what the disturbance needs later.
+- **m1 sweep.** The virtual-law limit, not m1, sets how fast the initial error is removed, so our
+  settling time does not depend on m1; overshoot grows and the steady-state error falls with m1, as in the
+  paper.
+- **Step test.** The step's peak reference rate (1.25 rad/s) exceeds the 0.3 rad/s virtual-law limit, so
+  the expert ramps at the limit: no overshoot, but a larger peak error than the comparison method during
+  the ramp. Theorem 1 asks for a limit above the reference rate; we keep one limit for all scenarios and
+  report the consequence.
+"""
 
 
 def _jsonable(x: Any) -> Any:
@@ -631,6 +683,7 @@ def json_report(res: Results) -> dict[str, Any]:
                        "claims": res.claims["simulation"]},
         "m1_sweep": {"scenario": MAIN_SCENARIO, "paper_values": {f"{k:g}": v for k, v in PAPER_M1.items()},
                      "ours": {f"{k:g}": v for k, v in res.sweep.items()}, "claims": res.claims["m1_sweep"]},
+        "printed_laws": {"scenario": MAIN_SCENARIO, "ours": res.printed},
         "platform_step": {"scenario": STEP_SCENARIO, "t0_s": res.setup["step_time_s"],
                           "paper_values": PAPER_PLATFORM, "ours": res.step, "claims": res.claims["platform_step"]},
     })
