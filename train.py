@@ -84,7 +84,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.resume:
         run_dir = Path(args.resume)
-        config = RunConfig.load(run_dir)
+        try:
+            config = RunConfig.load(run_dir)
+        except (FileNotFoundError, ValueError) as err:
+            print(f"train.py: error: cannot resume: {err}", file=sys.stderr)
+            return 2
         if "--timesteps" in (argv if argv is not None else sys.argv[1:]):
             config.timesteps = args.timesteps
     else:
@@ -100,7 +104,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"train.py: error: {run_dir} exists; choose another --name or --resume it", file=sys.stderr)
         return 2
 
-    from agents.training import train
+    from agents.training import latest_checkpoint, train
+
+    if args.resume and latest_checkpoint(run_dir) is None:
+        print(f"train.py: error: cannot resume: no checkpoint in {run_dir / 'checkpoints'}", file=sys.stderr)
+        return 2
 
     print(f"training {config.algo} ({'residual on ' + config.expert if config.residual else 'pure RL'}) on "
           f"{config.env_id} / {config.train_scenario} for {config.timesteps} steps -> {run_dir}")

@@ -127,6 +127,7 @@ def train(config: RunConfig, run_dir: str | Path, resume: bool = False, progress
         raise
     finally:
         env.close()
+    save_checkpoint(model, run_dir)  # so that --resume with a larger budget continues from the end
     final = run_dir / MODEL_FILE
     model.save(final)
     return final

@@ -380,11 +380,6 @@ def test_train_script_rejects_non_numbers_through_argparse(capsys):
     assert "--timesteps" in capsys.readouterr().err
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="train.py --resume DIR with no run in DIR lets RunConfig.load's FileNotFoundError escape as a "
-    "traceback instead of the 'train.py: error: ...' message and exit code 2 used for other bad arguments",
-)
 def test_train_script_resume_of_a_missing_run_is_a_clean_error(tmp_path, capsys):
     assert train_script.main(["--resume", str(tmp_path / "nothing-here")]) == 2
     assert "error" in capsys.readouterr().err

@@ -178,12 +178,6 @@ def test_synthetic_write_tables_agree(tmp_path):
     assert f"+{3.5 / 3:.3g} [" in table2 and "(+58 %)" in table2
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="EvaluationResult.summary returns std 0.0 for a sample with non-finite values, so a metric a "
-    "controller does not have (all NaN) is reported in JSON as mean null but std 0.0 (the same for a metric "
-    "with an inf sample: 'inf ± 0' in Markdown), a spread that was never measured",
-)
 def test_missing_metric_has_no_spread_either():
     data = synthetic().to_dict()
     assert data["metrics"]["a"]["m2"]["std"] is None

@@ -427,12 +427,6 @@ def test_other_experts_work_too():
 # ---------------------------------------------------------------- findings
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ResidualWrapper treats an object with an `act` attribute as a controller instance, so a controller "
-    "class (the canonical ControllerFactory, `Cls(spec, num_envs)`) is stored as the expert itself and "
-    "reset() fails with `reset() missing 1 required positional argument: 'self'`",
-)
 def test_expert_class_is_accepted_as_a_factory():
     env = wrap(short("paper"), expert=FiniteTimeBackstepping)
     env.reset(seed=0)
@@ -440,12 +434,6 @@ def test_expert_class_is_accepted_as_a_factory():
     assert isinstance(env.expert, FiniteTimeBackstepping)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="on the last step of an episode the wrapper does not run the expert on the final measurement, so "
-    "the observation's last 3 entries are the previous period's expert input (stale terminal observation, "
-    "which SB3 bootstraps from on truncation)",
-)
 def test_final_observation_holds_the_expert_input_of_the_final_measurement():
     env = wrap(short("paper", duration=0.3))
     shadow = FiniteTimeBackstepping(env.control_spec, 1)

@@ -66,10 +66,11 @@ class EvaluationResult:
         return list(next(iter(self.values.values())))
 
     def summary(self, controller: str, metric: str) -> tuple[float, float]:
-        """Mean and sample standard deviation over seeds."""
+        """Mean and sample standard deviation over seeds (NaN spread when a value is missing or infinite)."""
         v = self.values[controller][metric]
-        std = float(np.std(v, ddof=1)) if v.size > 1 and np.all(np.isfinite(v)) else 0.0
-        return float(np.mean(v)), std
+        if not np.all(np.isfinite(v)):
+            return float(np.mean(v)), float("nan")
+        return float(np.mean(v)), float(np.std(v, ddof=1)) if v.size > 1 else 0.0
 
     def comparison(self, controller: str, metric: str, confidence: float = 0.95) -> dict[str, float]:
         return paired_difference(self.values[controller][metric], self.values[self.reference][metric], confidence)
@@ -83,7 +84,7 @@ class EvaluationResult:
             cells = []
             for m in cols:
                 mean, std = self.summary(c, m)
-                spread = len(self.seeds) > 1 and not np.isnan(mean)
+                spread = len(self.seeds) > 1 and not np.isnan(std)
                 cells.append(f"{_fmt(mean)} ± {_fmt(std)}" if spread else _fmt(mean))
             lines.append(f"| {c} | " + " | ".join(cells) + " |")
         table = "\n".join(lines)

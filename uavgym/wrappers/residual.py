@@ -31,8 +31,9 @@ class ResidualWrapper(gym.Wrapper):
     reproduces the expert exactly.
 
     ## Observation space
-    The wrapped env's observation followed by the expert's command normalised onto the input range
-    (+-1 at the limits), clipped to +-2: ``n_obs + m`` entries.
+    The wrapped env's observation followed by the expert's command for the current measurement, normalised
+    onto the input range (+-1 at the limits) and clipped to +-2: ``n_obs + m`` entries (also on the last
+    step of an episode, so a learner bootstraps from a consistent observation).
 
     ## Stepping
     One agent step lasts ``action_repeat`` control periods: the agent's correction is held while the
@@ -61,7 +62,7 @@ class ResidualWrapper(gym.Wrapper):
         if not hasattr(base, "control_spec"):
             raise TypeError(f"{type(base).__name__} has no control_spec: wrap a uavgym env")
         self.control_spec = base.control_spec
-        if isinstance(expert, str) or (callable(expert) and not hasattr(expert, "act")):
+        if isinstance(expert, (str, type)) or (callable(expert) and not hasattr(expert, "act")):
             expert = resolve(expert)(self.control_spec, 1)
         if not isinstance(expert, Controller):
             raise TypeError(f"expert must follow uavgym.control.Controller, got {type(expert).__name__}")
@@ -78,8 +79,15 @@ class ResidualWrapper(gym.Wrapper):
         self._expert_input: np.ndarray | None = None
 
     def _expert_step(self) -> np.ndarray:
-        """The expert's input for the current measurement (acts exactly once per control period)."""
-        self._expert_input = np.asarray(self.expert.act(self.env.unwrapped.measurement), dtype=float)[0]
+        """The expert's input for the current measurement (acts exactly once per control period).
+
+        After a diverged step the measurement may be non-finite; the previous input is kept then, so the
+        observation handed to the learner stays finite.
+        """
+        with np.errstate(all="ignore"):
+            u = np.asarray(self.expert.act(self.env.unwrapped.measurement), dtype=float)[0]
+        if np.all(np.isfinite(u)) or self._expert_input is None:
+            self._expert_input = u
         return self._expert_input
 
     def _observe(self, obs: np.ndarray) -> np.ndarray:
@@ -104,9 +112,9 @@ class ResidualWrapper(gym.Wrapper):
             obs, reward, terminated, truncated, info = self.env.step(command)
             total += float(reward)
             info = dict(info, expert_input=expert_input, residual_input=residual)
+            self._expert_step()
             if terminated or truncated:
                 break
-            self._expert_step()
         return self._observe(obs), total, terminated, truncated, info
 
 
