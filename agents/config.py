@@ -32,8 +32,9 @@ class RunConfig:
     :param eval_seeds: number of evaluation seeds
     :param eval_seed_start: first evaluation seed (held out: training episodes draw from ``seed``'s stream)
     :param checkpoint_every: agent steps between checkpoints (model, and replay buffer for SAC/TD3)
-    :param error_scale: reward's tracking-error scale (see :class:`uavgym.rewards.TrackingReward`)
-    :param error_shape: reward's error cost, ``quadratic`` or ``log``
+    :param error_scale: reward's tracking-error scale (see :class:`uavgym.rewards.TrackingReward`); None:
+        the env's default
+    :param error_shape: reward's error cost, ``quadratic`` or ``log``; None: the env's default
     """
 
     env_id: str = "uavgym/QuadrotorAttitude-v0"
@@ -50,8 +51,8 @@ class RunConfig:
     eval_seeds: int = 5
     eval_seed_start: int = 1000
     checkpoint_every: int = 10_000
-    error_scale: float = 0.05
-    error_shape: str = "quadratic"
+    error_scale: float | None = None
+    error_shape: str | None = None
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field, before anything is built or trained."""
@@ -75,11 +76,11 @@ class RunConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-        if not self.error_scale > 0:
+        if self.error_scale is not None and not self.error_scale > 0:
             raise ValueError(f"error_scale must be > 0, got {self.error_scale!r}")
         from uavgym.rewards import ERROR_SHAPES
 
-        if self.error_shape not in ERROR_SHAPES:
+        if self.error_shape is not None and self.error_shape not in ERROR_SHAPES:
             raise ValueError(f"error_shape must be one of {ERROR_SHAPES}, got {self.error_shape!r}")
         spec = gym.spec(self.env_id)
         module_name = spec.entry_point.split(":")[0] if isinstance(spec.entry_point, str) else None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from pathlib import Path
 from typing import Any
@@ -16,7 +17,6 @@ from agents.algorithms import ALGORITHMS, HYPERPARAMETERS, OFF_POLICY
 from agents.config import RunConfig
 from agents.policy import MODEL_FILE
 from baselines import EXPERTS
-from uavgym.rewards import TrackingReward
 from uavgym.wrappers.residual import ResidualWrapper
 
 CHECKPOINT_DIR = "checkpoints"
@@ -25,11 +25,11 @@ CHECKPOINT_PREFIX = "model"
 
 def make_env(config: RunConfig, scenario: str | None = None) -> gym.Env:
     """The env a run trains on: the plain env, wrapped in the residual wrapper for residual runs."""
-    env = gym.make(
-        config.env_id,
-        scenario=scenario or config.train_scenario,
-        reward=TrackingReward(error_scale=config.error_scale, error_shape=config.error_shape),
-    )
+    env = gym.make(config.env_id, scenario=scenario or config.train_scenario)
+    overrides = {k: v for k, v in (("error_scale", config.error_scale), ("error_shape", config.error_shape)) if v is not None}
+    if overrides:
+        reward = dataclasses.replace(env.unwrapped.default_reward, **overrides)
+        env = gym.make(config.env_id, scenario=scenario or config.train_scenario, reward=reward)
     if config.residual:
         env = ResidualWrapper(
             env, expert=EXPERTS[config.env_id][config.expert], beta=config.beta, action_repeat=config.action_repeat
@@ -100,6 +100,11 @@ def train(config: RunConfig, run_dir: str | Path, resume: bool = False, progress
     Checkpoints every ``config.checkpoint_every`` agent steps; on Ctrl-C the model (and buffer) are
     saved as a checkpoint before the KeyboardInterrupt propagates, so ``resume=True`` continues from there.
     """
+    import torch
+
+    # 64x64 MLPs gain nothing from intra-op threads; one thread leaves the other core to the simulation
+    # (and is several times faster than the default when the cores are busy).
+    torch.set_num_threads(1)
     run_dir = Path(run_dir)
     config.validate()
     config.save(run_dir)

@@ -244,7 +244,7 @@ def test_step_info_keys_and_values():
         np.testing.assert_allclose(obs[15:18], tau / 0.8, rtol=1e-6, atol=1e-7)
         # reward formula of the docstring (no saturated axis here)
         e = info["tracking_error"]
-        expected = -(np.sum(e**2) / 0.05**2 + 0.01 * np.mean((tau / 0.8) ** 2))
+        expected = -(np.log1p(np.sum(e**2) / 0.002**2) + 0.01 * np.mean((tau / 0.8) ** 2))
         assert reward == pytest.approx(expected, rel=1e-9)
 
 
@@ -255,7 +255,7 @@ def test_applied_input_saturation_and_custom_limit():
     np.testing.assert_allclose(info["applied_input"], [0.5, -0.5, 0.25], atol=1e-12)
     np.testing.assert_array_equal(info["saturated"], [True, True, False])
     e = info["tracking_error"]
-    expected = -(np.sum(e**2) / 0.05**2 + 0.01 * np.mean(np.array([1.0, 1.0, 0.25])) + 0.1 * 2 / 3)
+    expected = -(np.log1p(np.sum(e**2) / 0.002**2) + 0.01 * np.mean(np.array([1.0, 1.0, 0.25])) + 0.1 * 2 / 3)
     assert reward == pytest.approx(expected, rel=1e-9)
     # float32 rounding just past the bound is accepted and clipped to tau_bar
     _, _, _, _, info = env.step(np.array([1.0 + 1e-7, 0.0, -1.0 - 1e-7]))

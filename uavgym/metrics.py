@@ -128,3 +128,20 @@ def estimation_error_rms(t: np.ndarray, estimate: np.ndarray, truth: np.ndarray,
     t = _check_time(t, est.shape[0])
     keep = t >= t_from
     return rmse_per_axis(est[keep] - tru[keep])
+
+
+def sdte(e: np.ndarray) -> float:
+    """Standard deviation of the tracking error (paper 003, "Evaluation metrics"):
+
+        SDTE = sqrt(1/n sum_k (T(k) - T_bar)^2),   T = sqrt(e_x^2 + e_y^2 + e_z^2),
+
+    with T_bar the mean of T over the n samples (the population standard deviation, 1/n as printed). Paper
+    003's RMSE_i = sqrt(1/n sum_k e_i(k)^2) is :func:`rmse_per_axis`.
+
+    :param e: position errors [e_x, e_y, e_z], shape (T, 3)
+    """
+    e = _as_2d(e)
+    if e.shape[1] != 3 or e.shape[0] == 0:
+        raise ValueError(f"SDTE takes position errors of shape (T, 3) with T >= 1, got {e.shape}")
+    T = np.sqrt(np.sum(e**2, axis=1))
+    return float(np.sqrt(np.mean((T - np.mean(T)) ** 2)))

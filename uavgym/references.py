@@ -68,3 +68,50 @@ class SmoothStep:
     def scale(self) -> np.ndarray:
         """Size of the commanded motion per channel (the step height), used to normalise overshoot."""
         return np.abs(np.asarray(self.amplitude, dtype=float))
+
+
+@dataclass(frozen=True)
+class RampSinusoid:
+    """r_i(t) = offset_i + slope_i t + A_i sin(w_i t + phi_i), per channel, with per-copy parameters.
+
+    Paper 003: x_d = sin 2t, y_d = cos 2t, z_d = 0.2 t + 5, psi_d = 0 (m, m, m, rad), i.e. A = [1, 1, 0, 0],
+    w = [2, 2, 0, 0] rad/s, phi = [0, pi/2, 0, 0], offset = [0, 0, 5, 0], slope = [0, 0, 0.2, 0].
+
+    ``__call__`` evaluates the nominal parameters; :meth:`evaluate` takes one parameter row per copy
+    (shape (N, 5, m), rows amplitude, frequency, phase, offset, slope, as :meth:`params` lays them out), so
+    a randomised family of trajectories runs through the same code.
+    """
+
+    amplitude: tuple[float, ...]
+    frequency: tuple[float, ...]
+    phase: tuple[float, ...]
+    offset: tuple[float, ...]
+    slope: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        m = len(self.amplitude)
+        if any(len(getattr(self, k)) != m for k in ("frequency", "phase", "offset", "slope")):
+            raise ValueError("amplitude, frequency, phase, offset and slope must have one entry per channel")
+
+    @property
+    def channels(self) -> int:
+        return len(self.amplitude)
+
+    def params(self) -> np.ndarray:
+        """The nominal parameters, shape (5, m)."""
+        return np.array([self.amplitude, self.frequency, self.phase, self.offset, self.slope], dtype=float)
+
+    @staticmethod
+    def evaluate(t: np.ndarray, params: np.ndarray) -> np.ndarray:
+        """Value and two derivatives, (N, 3, m), for times (N,) and per-copy parameters (N, 5, m)."""
+        a, w, ph, c, v = (params[:, i] for i in range(5))
+        arg = w * t[:, None] + ph
+        s, co = np.sin(arg), np.cos(arg)
+        return np.stack([c + v * t[:, None] + a * s, v + a * w * co, -a * w * w * s], axis=1)
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        return self.evaluate(t, np.broadcast_to(self.params(), (t.shape[0], 5, self.channels)))
+
+    def scale(self) -> np.ndarray:
+        """Size of the commanded oscillation per channel (the amplitude)."""
+        return np.abs(np.asarray(self.amplitude, dtype=float))

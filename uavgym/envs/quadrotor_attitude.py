@@ -27,6 +27,9 @@ OBS_ERROR = 0.05
 OBS_SIZE = 18
 """Length of the flat observation."""
 
+DEFAULT_REWARD = TrackingReward(error_scale=0.002, error_shape="log")
+"""The attitude env's reward weights (our choice; 0.002 rad is below the paper's steady-state RMS)."""
+
 TERMINATION_REASONS = {
     1: "non-finite state (the simulation diverged)",
     2: f"attitude beyond |phi|, |theta| <= {plant.MAX_TILT} rad",
@@ -221,8 +224,11 @@ class QuadrotorAttitudeEnv(gym.Env):
 
     ## Reward
 
-    :class:`uavgym.rewards.TrackingReward`: ``-(||e|| / 0.05 rad)^2 - 0.01 * mean((tau / tau_bar)^2)
-    - 0.1 * (fraction of saturated axes)`` per step, and ``-100`` on a diverged step (weights: ours).
+    :class:`uavgym.rewards.TrackingReward` with :data:`DEFAULT_REWARD`:
+    ``-log(1 + (||e|| / 0.002 rad)^2) - 0.01 * mean((tau / tau_bar)^2) - 0.1 * (fraction of saturated
+    axes)`` per step, and ``-100`` on a diverged step (weights: ours). The log form keeps the small
+    steady-state errors visible next to the initial transient; with a quadratic cost residual SAC learned to
+    speed up the transient and made the steady state worse (see the issue note of the residual-RL work).
 
     ## Starting state and scenarios
 
@@ -247,10 +253,11 @@ class QuadrotorAttitudeEnv(gym.Env):
 
     :param scenario: a scenario name or an :class:`AttitudeScenario`
     :param params: plant parameters (:class:`AttitudeParams`); the paper's J and our tau_bar by default
-    :param reward: reward weights (:class:`TrackingReward`)
+    :param reward: reward weights (:class:`TrackingReward`); :data:`DEFAULT_REWARD` if None
     """
 
     metadata = {"render_modes": []}
+    default_reward = DEFAULT_REWARD
 
     def __init__(
         self,
@@ -265,7 +272,7 @@ class QuadrotorAttitudeEnv(gym.Env):
         self.params = params if params is not None else plant.AttitudeParams()
         if not isinstance(self.params, plant.AttitudeParams):
             raise TypeError(f"params must be an AttitudeParams, got {type(self.params).__name__}")
-        self.batch = AttitudeBatch(self.scenario, self.params, 1, reward or TrackingReward())
+        self.batch = AttitudeBatch(self.scenario, self.params, 1, reward or self.default_reward)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
         self.measurement: Measurement | None = None
