@@ -10,7 +10,7 @@ import numpy as np
 from agents.algorithms import ALGORITHMS
 from agents.config import RunConfig
 from uavgym.control import ControllerFactory, ControlSpec, Measurement
-from uavgym.wrappers.residual import EXPERT_OBS_CLIP
+from uavgym.wrappers.residual import residual_input, with_expert_input
 
 MODEL_FILE = "model.zip"
 
@@ -68,8 +68,7 @@ class TrainedController:
         obs = self.spec.observe(m)
         if self.expert is not None:
             u_expert = np.asarray(self.expert.act(m), dtype=float)
-            norm = np.clip(self.spec.normalize(u_expert), -EXPERT_OBS_CLIP, EXPERT_OBS_CLIP)
-            obs = np.concatenate([obs, norm], axis=1).astype(np.float32)
+            obs = with_expert_input(self.spec, obs, u_expert)
         due = self._count % self.config.action_repeat == 0
         if np.any(due):
             action, _ = self.model.predict(obs[due], deterministic=True)
@@ -77,7 +76,7 @@ class TrainedController:
         self._count += 1
         if self.expert is None:
             return self.spec.denormalize(self._action.copy())
-        return u_expert + self.config.beta * self._action * self.u_max
+        return u_expert + residual_input(self.config.beta, self._action, self.u_max)
 
 
 def load_model(run_dir: str | Path) -> tuple[Any, RunConfig]:

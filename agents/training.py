@@ -38,8 +38,32 @@ def make_env(config: RunConfig, scenario: str | None = None) -> gym.Env:
 
 
 def make_training_vec_env(config: RunConfig) -> VecEnv:
-    """``n_envs`` monitored copies for SB3, seeded ``seed, seed + 1, ...``."""
-    vec = DummyVecEnv([lambda: Monitor(make_env(config)) for _ in range(config.n_envs)])
+    """``n_envs`` monitored copies of :func:`make_env`'s env for SB3, seeded ``seed, seed + 1, ...``.
+
+    Envs with a native vector env (``vector_entry_point``) run as one batch of ``n_envs`` copies
+    (:mod:`uavgym.vector`, SameStep autoreset) behind :class:`uavgym.vector.sb3.SB3VecEnv` and
+    ``VecMonitor``: copy ``i`` is bit for bit env ``i`` of ``DummyVecEnv([Monitor(make_env(config)), ...])``
+    (the copies take :func:`make_env`'s scenario and reward), with the same episode statistics in
+    ``info["episode"]``. Other envs use that DummyVecEnv.
+    """
+    if gym.spec(config.env_id).vector_entry_point is None:
+        vec: VecEnv = DummyVecEnv([lambda: Monitor(make_env(config)) for _ in range(config.n_envs)])
+    else:
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        from uavgym.vector import make_residual_vector_env
+        from uavgym.vector.sb3 import SB3VecEnv
+
+        single = make_env(config).unwrapped  # what every copy is: its scenario and reward
+        kwargs = dict(scenario=single.scenario, reward=single.batch.reward_weights, autoreset_mode="SameStep")
+        if config.residual:
+            venv = make_residual_vector_env(
+                config.n_envs, config.env_id, expert=EXPERTS[config.env_id][config.expert], beta=config.beta,
+                action_repeat=config.action_repeat, **kwargs,
+            )
+        else:
+            venv = gym.make_vec(config.env_id, num_envs=config.n_envs, vectorization_mode="vector_entry_point", **kwargs)
+        vec = VecMonitor(SB3VecEnv(venv))
     vec.seed(config.seed)
     return vec
 

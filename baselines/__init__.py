@@ -15,6 +15,19 @@ EXPERTS: dict[str, dict[str, str]] = {
         "literature": "baselines.quadrotor_attitude:LiteratureBackstepping",
         "pid": "baselines.quadrotor_attitude:CascadedPID",
     },
+    "uavgym/QuadrotorTrajectory-v0": {
+        "paper": "baselines.quadrotor_6dof:NPBSSM",
+        "itbssm": "baselines.quadrotor_6dof:ITBSSM",
+        "abs": "baselines.quadrotor_6dof:ABS",
+        "evbssm": "baselines.quadrotor_6dof:EVBSSM",
+        "clbs": "baselines.quadrotor_6dof:CLBS",
+    },
+    "uavgym/QuadrotorDelay-v0": {
+        "paper": "baselines.quadrotor_delay:PredictorUDE",
+        "ude": "baselines.quadrotor_delay:OriginalUDE",
+        "pid": "baselines.quadrotor_delay:DelayPID",
+        "satpd": "baselines.quadrotor_delay:SaturatedPD",
+    },
 }
 """Per env id: controller name -> ``"module:Class"``. ``"paper"`` is always the paper's expert."""
 

@@ -115,3 +115,59 @@ class RampSinusoid:
     def scale(self) -> np.ndarray:
         """Size of the commanded oscillation per channel (the amplitude)."""
         return np.abs(np.asarray(self.amplitude, dtype=float))
+
+
+@dataclass(frozen=True)
+class Steps:
+    """r_i(t) = A_i for t >= t_i, else 0: ideal steps (the derivatives are zero; the jump is not a
+    derivative a controller can feed forward). Paper 002 tracks steps through its reference model (36).
+
+    :param amplitude: step heights A_i, one per channel
+    :param time: step instants t_i (s), one for all channels or one per channel
+    """
+
+    amplitude: tuple[float, ...]
+    time: float | tuple[float, ...] = 0.0
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        a = np.asarray(self.amplitude, dtype=float)
+        ts = np.broadcast_to(np.asarray(self.time, dtype=float), a.shape)
+        value = np.where(t[:, None] >= ts[None, :] - 1e-12, a, 0.0)
+        zero = np.zeros_like(value)
+        return np.stack([value, zero, zero], axis=1)
+
+    def scale(self) -> np.ndarray:
+        """Size of the commanded motion per channel (the step height)."""
+        return np.abs(np.asarray(self.amplitude, dtype=float))
+
+
+@dataclass(frozen=True)
+class SquareWave:
+    """r_i(t) = 0 before ``t_start``; then +A_i for the first half of each ``period`` and -A_i for the
+    second half (derivatives zero). Paper 002, Fig. 8: "a square reference signal in the yaw axis".
+
+    :param amplitude: A_i per channel (0 for a channel held at zero)
+    :param period: full period (s), > 0
+    :param t_start: first rising edge (s)
+    """
+
+    amplitude: tuple[float, ...]
+    period: float = 8.0
+    t_start: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not self.period > 0:
+            raise ValueError(f"period must be positive, got {self.period!r}")
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        a = np.asarray(self.amplitude, dtype=float)
+        phase = np.mod(t - self.t_start + 1e-12, self.period)
+        sign = np.where(phase < 0.5 * self.period, 1.0, -1.0)
+        sign = np.where(t >= self.t_start - 1e-12, sign, 0.0)
+        value = sign[:, None] * a[None, :]
+        zero = np.zeros_like(value)
+        return np.stack([value, zero, zero], axis=1)
+
+    def scale(self) -> np.ndarray:
+        """Size of the commanded motion per channel (the amplitude)."""
+        return np.abs(np.asarray(self.amplitude, dtype=float))

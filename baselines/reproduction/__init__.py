@@ -20,6 +20,8 @@ PAPERS: dict[str, tuple[str, str]] = {
         "baselines.reproduction.paper000",
         "quadrotor attitude: finite-time command-filtered backstepping with virtual-control-law saturation",
     ),
+    "002": ("baselines.reproduction.paper002", "quadrotor with input/output delay: predictor + UDE"),
+    "003": ("baselines.reproduction.paper003", "quadrotor 6-DOF trajectory tracking: NPBSSM and four rivals"),
 }
 """Paper number (three digits) -> (module with a ``run`` function, one-line title)."""
 

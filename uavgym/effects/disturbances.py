@@ -170,3 +170,150 @@ class PowerSinusoidSumState:
     def __call__(self, t: np.ndarray) -> np.ndarray:
         """d(t) of shape (N, channels) for the copies' times ``t`` of shape (N,)."""
         return self.spec.evaluate(t, self.params)
+
+
+@dataclass(frozen=True)
+class StepDisturbance:
+    """d_i(t) = A_i for t >= t_i, else 0: input load disturbances (paper 002, Fig. 3 and Sec. IV-C).
+
+    :param amplitude: step heights A_i (input units), one per channel
+    :param time: step instants t_i (s), one per channel or one for all
+    :param amplitude_scale: (lo, hi): each copy's A_i is the nominal times U(lo, hi) (one factor per channel)
+    """
+
+    amplitude: tuple[float, ...]
+    time: float | tuple[float, ...] = 0.0
+    amplitude_scale: tuple[float, float] = (1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.time, dtype=float)
+        if t.ndim > 0 and t.shape != (len(self.amplitude),):
+            raise ValueError("time must be one instant or one per channel")
+        lo, hi = self.amplitude_scale
+        if not (0 <= lo <= hi):
+            raise ValueError(f"amplitude_scale must be (lo, hi) with 0 <= lo <= hi, got {(lo, hi)!r}")
+
+    @property
+    def channels(self) -> int:
+        return len(self.amplitude)
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """One copy's step heights, shape (m,)."""
+        a = np.asarray(self.amplitude, dtype=float)
+        if self.amplitude_scale != (1.0, 1.0):
+            a = a * rng.uniform(*self.amplitude_scale, size=self.channels)
+        return a
+
+
+class StepDisturbanceState:
+    """Per-copy step heights of a :class:`StepDisturbance` for N copies, evaluated batch-first."""
+
+    def __init__(self, spec: StepDisturbance, num_envs: int) -> None:
+        self.spec = spec
+        self.amplitude = np.tile(np.asarray(spec.amplitude, dtype=float), (num_envs, 1))
+        self.time = np.broadcast_to(np.asarray(spec.time, dtype=float), (spec.channels,))
+
+    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
+        """Redraw the heights of the copies ``rows``, copy ``rows[j]`` from ``rngs[j]``."""
+        for rng, row in zip(rngs, rows):
+            self.amplitude[row] = self.spec.sample(rng)
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        """d(t) of shape (N, m) for times ``t`` of shape (N,)."""
+        return np.where(t[:, None] >= self.time[None, :] - 1e-12, self.amplitude, 0.0)
+
+
+@dataclass(frozen=True)
+class FilteredWhiteNoise:
+    """Wind gusts as low-pass filtered white noise (paper 002, Sec. IV-B: "a white noise signal through a
+    low-pass filter"), one independent channel per input.
+
+    The filter is 1/(tau s + 1) driven by white noise, sampled exactly at the control period Ts (an
+    Ornstein-Uhlenbeck process): g_{k+1} = a g_k + sigma sqrt(1 - a^2) n_k, a = exp(-Ts / tau),
+    n_k ~ N(0, 1), so sigma is the stationary standard deviation. The gust is held over each period. The
+    filter starts at g_0 = 0 at reset and runs from t = 0; its output is applied only inside
+    [t_on, t_off).
+
+    The paper gives neither the filter nor the intensity. **Our choice** (RECOVERED.md 4.3): tau = 0.2 s
+    and a stationary standard deviation of 1 rad/s^2 of angular acceleration, i.e. about +-2 rad/s^2
+    (two sigma); scenarios convert it to their input units.
+
+    :param sigma: stationary standard deviation per channel (input units)
+    :param time_constant: tau (s), > 0
+    :param t_on: gusts start (s)
+    :param t_off: gusts end (s); None = never
+    :param sigma_scale: (lo, hi): each copy's sigma is the nominal times U(lo, hi) (one factor per copy)
+    """
+
+    sigma: tuple[float, ...]
+    time_constant: float = 0.2
+    t_on: float = 0.0
+    t_off: float | None = None
+    sigma_scale: tuple[float, float] = (1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.time_constant) and self.time_constant > 0):
+            raise ValueError(f"time_constant must be > 0 s, got {self.time_constant!r}")
+        if np.any(np.asarray(self.sigma, dtype=float) < 0):
+            raise ValueError(f"sigma must be >= 0, got {self.sigma!r}")
+        lo, hi = self.sigma_scale
+        if not (0 <= lo <= hi):
+            raise ValueError(f"sigma_scale must be (lo, hi) with 0 <= lo <= hi, got {(lo, hi)!r}")
+
+    @property
+    def channels(self) -> int:
+        return len(self.sigma)
+
+
+class FilteredWhiteNoiseState:
+    """Per-copy gust filters of a :class:`FilteredWhiteNoise` for N copies.
+
+    Each copy owns a generator seeded at reset from that copy's generator (one draw), so copy i of a vector
+    env and a single env seeded alike see the same gusts. Noise is drawn in blocks of :attr:`BLOCK` periods
+    per copy, so the per-step cost does not grow with a Python loop over the copies.
+
+    :param spec: the gust spec
+    :param num_envs: copies N
+    :param period: control period Ts (s)
+    """
+
+    BLOCK = 256
+
+    def __init__(self, spec: FilteredWhiteNoise, num_envs: int, period: float) -> None:
+        self.spec, self.period = spec, period
+        m = spec.channels
+        self.a = float(np.exp(-period / spec.time_constant))
+        self.gain = float(np.sqrt(1.0 - self.a**2))
+        self.sigma = np.tile(np.asarray(spec.sigma, dtype=float), (num_envs, 1))
+        self.state = np.zeros((num_envs, m))
+        self.noise = np.zeros((num_envs, self.BLOCK, m))
+        self.index = np.zeros(num_envs, dtype=np.int64)
+        self.rngs: list[np.random.Generator | None] = [None] * num_envs
+        self._rows = np.arange(num_envs)
+
+    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
+        """Restart the filters of copies ``rows`` at zero, with fresh noise from ``rngs[j]``."""
+        for rng, row in zip(rngs, rows):
+            scale = rng.uniform(*self.spec.sigma_scale) if self.spec.sigma_scale != (1.0, 1.0) else 1.0
+            self.sigma[row] = np.asarray(self.spec.sigma, dtype=float) * scale
+            child = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
+            self.rngs[row] = child
+            self.noise[row] = child.standard_normal((self.BLOCK, self.spec.channels))
+            self.index[row] = 0
+            self.state[row] = 0.0
+
+    def value(self, t: np.ndarray) -> np.ndarray:
+        """The gust (N, m) held over the period that starts at times ``t`` (N,) (zero outside the window)."""
+        on = t >= self.spec.t_on - 1e-12
+        if self.spec.t_off is not None:
+            on &= t < self.spec.t_off - 1e-12
+        return np.where(on[:, None], self.sigma * self.state, 0.0)
+
+    def advance(self) -> None:
+        """Move every filter one control period on (call once per step, after :meth:`value`)."""
+        n = self.noise[self._rows, self.index]
+        self.state = self.a * self.state + self.gain * n
+        self.index += 1
+        for row in np.nonzero(self.index >= self.BLOCK)[0]:
+            self.noise[row] = self.rngs[row].standard_normal((self.BLOCK, self.spec.channels))
+            self.index[row] = 0

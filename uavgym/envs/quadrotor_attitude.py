@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Sequence
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from uavgym import metrics
+from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
 from uavgym.effects.disturbances import SinusoidalDisturbanceState
 from uavgym.effects.saturation import saturate, saturated
@@ -29,6 +30,9 @@ OBS_SIZE = 18
 
 DEFAULT_REWARD = TrackingReward(error_scale=0.002, error_shape="log")
 """The attitude env's reward weights (our choice; 0.002 rad is below the paper's steady-state RMS)."""
+
+REFERENCE_TABLE_MAX_STEPS = 100_000
+"""Episodes up to this many steps keep the reference of every step in a table (at most ~7 MB)."""
 
 TERMINATION_REASONS = {
     1: "non-finite state (the simulation diverged)",
@@ -76,22 +80,84 @@ class AttitudeBatch:
         self.disturbance = (
             SinusoidalDisturbanceState(scenario.disturbance, num_envs) if scenario.disturbance is not None else None
         )
+        # Performance internals (none changes a result):
+        # - the reference depends on the time alone and t = step_count * dt, so the reference of every step
+        #   of an episode is evaluated once, here, and looked up by step count (once per step);
+        # - the observation of the current measurement is kept once computed (by the step kernel).
+        self._reference_table = (
+            self.scenario.reference(np.arange(scenario.num_steps + 1) * self.dt)
+            if scenario.num_steps < REFERENCE_TABLE_MAX_STEPS
+            else None
+        )
+        self._reference_now: np.ndarray | None = None
+        self._reference_key: np.ndarray | None = None
+        self._obs_now: np.ndarray | None = None
+        self._obs_key: np.ndarray | None = None
+        self._obs_scale = np.repeat([OBS_ANGLE, OBS_RATE, OBS_ANGLE, OBS_RATE, OBS_ERROR, params.torque_limit], 3)
+        self._no_disturbance = np.zeros((num_envs, 3, 3))
+        self._fixed_start = _starts_fixed(scenario, params, self.disturbance)
+        #: step with the compiled twin of :meth:`step` (:func:`uavgym.kernels.quadrotor_attitude.step`):
+        #: same arithmetic, one loop over the copies. False: the numpy code below (the specification).
+        self.use_kernel = kernels.enabled() and _kernel_supports(self.disturbance, reward)
+        self._kernel_reward = reward  # the weights use_kernel was decided for
+        #: threads the step kernel may use for large batches (results do not depend on it)
+        self.threads = 1
 
     def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
         """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
 
         Draw order per copy (fixed, so seeds reproduce): initial state, inertia factor, disturbance.
         """
-        for rng, row in zip(rngs, rows):
-            self.x[row] = self.scenario.sample_initial_state(rng)
-            self.J[row] = self.params.J * self.scenario.sample_inertia_scale(rng)
-        if self.disturbance is not None:
-            self.disturbance.reset(rngs, rows)
         rows = np.asarray(rows, dtype=int)
+        if self._fixed_start is not None:
+            # the scenario draws nothing: every copy starts from the values the draws below give
+            x0, J0, d0 = self._fixed_start
+            self.x[rows], self.J[rows] = x0, J0
+            if self.disturbance is not None:
+                self.disturbance.params[rows] = d0
+        else:
+            for rng, row in zip(rngs, rows):
+                self.x[row] = self.scenario.sample_initial_state(rng)
+                self.J[row] = self.params.J * self.scenario.sample_inertia_scale(rng)
+            if self.disturbance is not None:
+                self.disturbance.reset(rngs, rows)
         self.t[rows] = 0.0
         self.step_count[rows] = 0
+        self.last_input = self.last_input.copy()  # the last step's info holds the old array
         self.last_input[rows] = 0.0
         self.first[rows] = True
+        # refresh the kept reference and observation of the reset copies only
+        if self._reference_key is self.t:
+            self._reference_now[rows] = self._reference_rows(rows)
+        if self._obs_key is self.t:
+            self._obs_now = self._obs_now.copy()  # the last step returned the old array
+            sub = Measurement(
+                t=self.t[rows],
+                y=self.x[rows],
+                reference=self._reference()[rows],
+                last_input=self.last_input[rows],
+                first=self.first[rows],
+            )
+            self._obs_now[rows] = self.observation(sub)
+
+    def _reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
+        table, k = self._reference_table, self.step_count[rows]
+        if table is not None and (k.size == 1 and k[0] < table.shape[0] or k.max(initial=0) < table.shape[0]):
+            return table[k]
+        return self.reference_at(self.t[rows])
+
+    def _reference(self) -> np.ndarray:
+        """``reference_at(self.t)``, evaluated once per step (from the table when the episode fits it)."""
+        if self._reference_key is not self.t:
+            self._reference_now = self._reference_rows(slice(None))
+            self._reference_key = self.t
+        return self._reference_now
+
+    def current_observation(self, m: Measurement | None = None) -> np.ndarray:
+        """``observation(measurement())`` of the current state, (N, 18) float32; pass ``m`` if you have it."""
+        if self._obs_key is self.t:
+            return self._obs_now
+        return self.observation(m if m is not None else self.measurement())
 
     def disturbance_at(self, t: np.ndarray) -> np.ndarray:
         """True d_tau (N, 3) at times t (N,)."""
@@ -108,31 +174,24 @@ class AttitudeBatch:
         return Measurement(
             t=self.t.copy(),
             y=self.x.copy(),
-            reference=self.reference_at(self.t),
+            reference=self._reference().copy(),
             last_input=self.last_input.copy(),
             first=self.first.copy(),
         )
 
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, 18) built from a measurement (see the env docstring)."""
-        att, rate = m.y[:, :3], m.y[:, 3:]
+        att = m.y[:, :3]
         ref, ref_rate = m.reference[:, 0], m.reference[:, 1]
-        obs = np.concatenate(
-            [
-                att / OBS_ANGLE,
-                rate / OBS_RATE,
-                ref / OBS_ANGLE,
-                ref_rate / OBS_RATE,
-                (att - ref) / OBS_ERROR,
-                m.last_input / self.params.torque_limit,
-            ],
-            axis=1,
-        )
+        # [att, rate, ref, ref_rate, att - ref, last_input], each divided by its scale (one division)
+        obs = np.concatenate([m.y, ref, ref_rate, att - ref, m.last_input], axis=1) / self._obs_scale
         return obs.astype(np.float32)
 
-    def truth(self) -> dict[str, np.ndarray]:
-        """Hidden truth for metrics at the current time."""
-        ref = self.reference_at(self.t)
+    def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
+        if rows is not None:
+            return self._truth_rows(np.asarray(rows, dtype=int))
+        ref = self._reference()
         return {
             "time": self.t.copy(),
             "attitude": self.x[:, :3].copy(),
@@ -142,15 +201,27 @@ class AttitudeBatch:
             "disturbance": self.disturbance_at(self.t),
         }
 
-    def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """Apply torque commands (N, 3) in N m for one control period.
+    def _truth_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]:
+        """``truth()`` restricted to ``rows``, computed for those copies only (the same arithmetic)."""
+        ref, x, t = self._reference()[rows, 0], self.x[rows], self.t[rows]
+        if self.disturbance is None:
+            d = np.zeros((rows.size, 3))
+        elif type(self.disturbance) is SinusoidalDisturbanceState:  # its __call__ on the rows' parameters
+            p = self.disturbance.params[rows]
+            d = p[:, 0] * np.sin(p[:, 1] * t[:, None] + p[:, 2])
+        else:
+            d = self.disturbance_at(self.t)[rows]
+        return {
+            "time": t,
+            "attitude": x[:, :3],
+            "rate": x[:, 3:],
+            "reference": ref,
+            "tracking_error": x[:, :3] - ref,
+            "disturbance": d,
+        }
 
-        :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
-            truncated (N,), and the truth after the step plus the applied/commanded input and saturation.
-        """
-        limit = self.params.torque_limit
-        applied = saturate(command, limit)
-        sat_mask = saturated(command, limit)
+    def _integrate(self, applied: np.ndarray) -> np.ndarray:
+        """The states after one control period with the torques ``applied`` held (RK4 sub-steps)."""
         t0 = self.t.copy()
         J = self.J
 
@@ -158,33 +229,163 @@ class AttitudeBatch:
             return plant.derivatives(x, applied, self.disturbance_at(t0 + tau), J)
 
         with np.errstate(all="ignore"):
-            x_new = integrate_zoh(f, self.x, self.dt, self.substeps)
+            return integrate_zoh(f, self.x, self.dt, self.substeps)
+
+    def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """Apply torque commands (N, 3) in N m for one control period.
+
+        :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
+            truncated (N,), and the truth after the step plus the applied/commanded input and saturation.
+
+        The numpy code below is the specification. With :attr:`use_kernel` its compiled twin
+        :func:`uavgym.kernels.quadrotor_attitude.step` runs instead: a change here must be made there too
+        (``tests/test_vector_env.py`` compares the two).
+        """
+        if self.use_kernel and self.reward_weights is self._kernel_reward:
+            return self._step_kernel(command)
+        limit = self.params.torque_limit
+        applied = saturate(command, limit)
+        sat_mask = saturated(command, limit)
+        x_new = self._integrate(applied)
         self.step_count += 1
         self.t = self.step_count * self.dt
         self.x = x_new
         self.last_input = applied
         self.first[:] = False
 
-        code = np.zeros(self.num_envs, dtype=np.int64)
-        finite = np.all(np.isfinite(x_new), axis=1)
-        code[~finite] = 1
-        tilt = np.any(np.abs(np.nan_to_num(x_new[:, :2], nan=np.inf)) > plant.MAX_TILT, axis=1)
-        code[finite & tilt] = 2
-        fast = np.any(np.abs(np.nan_to_num(x_new[:, 3:], nan=np.inf)) > plant.MAX_RATE, axis=1)
-        code[finite & ~tilt & fast] = 3
+        # termination code: 1 non-finite, else 2 beyond the tilt bound, else 3 beyond the rate bound
+        finite = np.isfinite(x_new).all(axis=1)
+        size = np.abs(x_new)
+        tilt = (size[:, :2] > plant.MAX_TILT).any(axis=1)
+        fast = (size[:, 3:] > plant.MAX_RATE).any(axis=1)
+        code = np.where(finite, np.where(tilt, 2, np.where(fast, 3, 0)), 1)
         truncated = self.step_count >= self.scenario.num_steps
 
         info = self.truth()
         w = self.reward_weights
-        err = np.nan_to_num(info["tracking_error"], nan=0.0, posinf=0.0, neginf=0.0)
+        err = info["tracking_error"]
+        if not finite.all():
+            err = np.nan_to_num(err, nan=0.0, posinf=0.0, neginf=0.0)
         reward = -(
             w.error_cost(err)
-            + w.effort * np.mean((applied / limit) ** 2, axis=1)
-            + w.saturation * np.mean(sat_mask, axis=1)
+            + w.effort * _mean_over_channels((applied / limit) ** 2)
+            + w.saturation * _mean_over_channels(sat_mask)
         )
         reward = np.where(code > 0, -w.termination_penalty, reward)
         info.update(applied_input=applied, commanded_input=command.copy(), saturated=sat_mask)
         return reward, code, truncated, info
+
+    def _step_kernel(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """:meth:`step` through its compiled twin (and the observation of the new measurement with it)."""
+        kernel = _kernel_module()
+        n, w, dist = self.num_envs, self.reward_weights, self.disturbance
+        command = np.ascontiguousarray(command, dtype=float)
+        if command.shape != (n, 3):
+            raise ValueError(f"command must have shape {(n, 3)}, got {command.shape}")
+        t0 = self.t
+        self.step_count += 1
+        self.t = self.step_count * self.dt
+        ref = self._reference()
+        x_new, applied, err, d_now = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+        sat_mask, code = np.empty((n, 3), dtype=bool), np.empty(n, dtype=np.int64)
+        reward, obs = np.empty(n), np.empty((n, OBS_SIZE), dtype=np.float32)
+        x, J, t, params = self.x, self.J, self.t, dist.params if dist is not None else self._no_disturbance
+        constants = (
+            self.dt, self.substeps, float(self.params.torque_limit), plant.MAX_TILT, plant.MAX_RATE,
+            float(w.error_scale), w.error_shape == "log", float(w.effort), float(w.saturation),
+            float(w.termination_penalty), self._obs_scale,
+        )
+
+        def run(r: slice) -> None:
+            kernel.step(
+                x[r], command[r], J[r], params[r], dist is not None, t0[r], t[r], ref[r], *constants,
+                x_new[r], applied[r], sat_mask[r], code[r], reward[r], err[r], d_now[r], obs[r],
+            )
+
+        if self.threads > 1:
+            kernels.for_row_chunks(run, n, self.threads)
+        else:
+            kernel.step(
+                x, command, J, params, dist is not None, t0, t, ref, *constants,
+                x_new, applied, sat_mask, code, reward, err, d_now, obs,
+            )
+        self.x = x_new
+        self.last_input = applied
+        self.first[:] = False
+        self._obs_now, self._obs_key = obs, self.t
+        truncated = self.step_count >= self.scenario.num_steps
+        info = {
+            "time": self.t.copy(),
+            "attitude": x_new[:, :3].copy(),
+            "rate": x_new[:, 3:].copy(),
+            "reference": ref[:, 0].copy(),
+            "tracking_error": err,
+            "disturbance": d_now,
+            "applied_input": applied,
+            "commanded_input": command.copy(),
+            "saturated": sat_mask,
+        }
+        return reward, code, truncated, info
+
+
+def _kernel_module():
+    """:mod:`uavgym.kernels.quadrotor_attitude` (imported, with numba, on the first compiled step)."""
+    global _KERNEL
+    if _KERNEL is None:
+        from uavgym.kernels import quadrotor_attitude
+
+        _KERNEL = quadrotor_attitude
+    return _KERNEL
+
+
+_KERNEL = None
+
+
+def _starts_fixed(scenario: AttitudeScenario, params: plant.AttitudeParams, disturbance: Any) -> tuple | None:
+    """``(x0, J, disturbance parameters)`` of every copy's start if the scenario draws no random number at
+    reset (what ``AttitudeBatch.reset`` would set), else None.
+
+    Found by running the draws on a generator and checking that its state did not move, so a scenario or
+    effect that starts to draw numbers is never taken for a fixed one.
+    """
+    if type(disturbance) not in (type(None), SinusoidalDisturbanceState):
+        return None
+    rng = np.random.default_rng(0)
+    before = rng.bit_generator.state
+    x0 = scenario.sample_initial_state(rng)
+    J0 = params.J * scenario.sample_inertia_scale(rng)
+    d0 = disturbance.spec.sample(rng) if disturbance is not None else None
+    return (x0, J0, d0) if rng.bit_generator.state == before else None
+
+
+KERNEL_REWARD_FIELDS = ("error_scale", "effort", "saturation", "termination_penalty", "error_shape")
+"""The :class:`TrackingReward` the step kernel computes; a reward with other fields runs the numpy path."""
+
+
+def _kernel_supports(disturbance: Any, reward: TrackingReward) -> bool:
+    """Whether the step kernel computes exactly what :meth:`AttitudeBatch.step` does for these pieces."""
+    return (
+        (disturbance is None or type(disturbance) is SinusoidalDisturbanceState)
+        and (disturbance is None or disturbance.spec.channels == 3)
+        and type(reward) is TrackingReward
+        and tuple(f.name for f in dataclasses.fields(reward)) == KERNEL_REWARD_FIELDS
+        and reward.error_shape in ("quadratic", "log")
+    )
+
+
+def _checked_action(action: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """:func:`uavgym.validation.check_action` with a fast path for the usual action (a float array of the
+    right shape inside [-1, 1]: the same float64 result); anything else goes through check_action."""
+    if type(action) is np.ndarray and action.shape == shape and action.dtype.kind == "f":
+        a = action.astype(np.float64)
+        if (np.abs(a) <= 1.0 + 1e-6).all():  # False for NaN and inf, which check_action rejects
+            return np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip(a, -1, 1)
+    return check_action(action, shape)
+
+
+def _mean_over_channels(a: np.ndarray) -> np.ndarray:
+    """``np.mean(a, axis=1)`` (the same sum and division, without np.mean's Python-level overhead)."""
+    return a.sum(axis=1) / a.shape[1]
 
 
 def _row(batch_info: dict[str, np.ndarray], row: int = 0) -> dict[str, Any]:
@@ -326,16 +527,16 @@ class QuadrotorAttitudeEnv(gym.Env):
     def step(self, action):
         if self.measurement is None:
             raise RuntimeError("call reset() before step()")
-        a = check_action(action, self.action_space.shape)
+        a = _checked_action(action, self.action_space.shape)
         torque = self.batch.spec.denormalize(a)[None, :]
-        previous_obs = self.batch.observation(self.measurement)[0]
+        previous = self.measurement
         reward, code, truncated, info = self.batch.step(torque)
         info = _row(info)
         terminated = bool(code[0] > 0)
         if terminated:
             info["termination"] = TERMINATION_REASONS[int(code[0])]
         self.measurement = self.batch.measurement()
-        obs = self.batch.observation(self.measurement)[0]
-        if not np.all(np.isfinite(obs)):
-            obs = previous_obs
+        obs = self.batch.current_observation(self.measurement)[0]
+        if not np.isfinite(obs).all():
+            obs = self.batch.observation(previous)[0]  # the last finite observation
         return obs, float(reward[0]), terminated, bool(truncated[0]), info

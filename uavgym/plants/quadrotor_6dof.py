@@ -118,8 +118,12 @@ def mixer_matrix(arm_length: float, drag_coefficient: float) -> np.ndarray:
 
 
 def thrusts_to_inputs(F: np.ndarray, arm_length: float, drag_coefficient: float) -> np.ndarray:
-    """U1..U4 (N, 4) from rotor thrusts F1..F4 (N, 4) (paper 003's mapping)."""
-    return F @ mixer_matrix(arm_length, drag_coefficient).T
+    """U1..U4 (N, 4) from rotor thrusts F1..F4 (N, 4) (paper 003's mapping; elementwise, so each row's
+    result does not depend on the batch size, unlike a BLAS matrix product)."""
+    F = np.asarray(F, dtype=float)
+    L, Lt = float(arm_length), float(drag_coefficient)
+    F1, F2, F3, F4 = F[..., 0], F[..., 1], F[..., 2], F[..., 3]
+    return np.stack([F1 + F2 + F3 + F4, (F4 - F2) * L, (F3 - F1) * L, (F1 + F3 - F2 - F4) * Lt], axis=-1)
 
 
 def inputs_to_thrusts(U: np.ndarray, arm_length: float, drag_coefficient: float) -> np.ndarray:
@@ -138,18 +142,27 @@ def thrust_direction(attitude: np.ndarray) -> np.ndarray:
     """The body z axis in the world frame, (N, 3), for Z-Y-X Euler angles (N, 3): the brackets of the
     paper's translational equations, [c_phi s_theta c_psi + s_phi s_psi, c_phi s_theta s_psi - s_phi c_psi,
     c_phi c_theta]."""
-    phi, theta, psi = attitude[:, 0], attitude[:, 1], attitude[:, 2]
-    cp, sp, ct, st, cy, sy = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
-    return np.stack([cp * st * cy + sp * sy, cp * st * sy - sp * cy, cp * ct], axis=1)
+    c, s = np.cos(attitude), np.sin(attitude)
+    cp, ct, cy = c[:, 0], c[:, 1], c[:, 2]
+    sp, st, sy = s[:, 0], s[:, 1], s[:, 2]
+    out = np.empty_like(attitude)
+    out[:, 0] = cp * st * cy + sp * sy
+    out[:, 1] = cp * st * sy - sp * cy
+    out[:, 2] = cp * ct
+    return out
 
 
 def gyroscopic_terms(rates: np.ndarray, J: np.ndarray) -> np.ndarray:
     """[(I_y - I_z)/I_x theta_dot psi_dot, (I_z - I_x)/I_y phi_dot psi_dot, (I_x - I_y)/I_z phi_dot theta_dot],
     (N, 3), for Euler rates (N, 3) and inertia diagonals J of shape (3,) or (N, 3)."""
-    J = np.broadcast_to(J, rates.shape)
-    Ix, Iy, Iz = J[:, 0], J[:, 1], J[:, 2]
+    J = np.asarray(J, dtype=float)
+    Ix, Iy, Iz = J[..., 0], J[..., 1], J[..., 2]
     p, q, r = rates[:, 0], rates[:, 1], rates[:, 2]
-    return np.stack([(Iy - Iz) / Ix * q * r, (Iz - Ix) / Iy * p * r, (Ix - Iy) / Iz * p * q], axis=1)
+    out = np.empty_like(rates)
+    out[:, 0] = (Iy - Iz) / Ix * q * r
+    out[:, 1] = (Iz - Ix) / Iy * p * r
+    out[:, 2] = (Ix - Iy) / Iz * p * q
+    return out
 
 
 def accelerations(x: np.ndarray, u: np.ndarray, mass: np.ndarray | float, J: np.ndarray,
@@ -163,10 +176,11 @@ def accelerations(x: np.ndarray, u: np.ndarray, mass: np.ndarray | float, J: np.
     :param gravity: g (m/s^2)
     """
     m = np.reshape(np.asarray(mass, dtype=float), (-1, 1)) if np.ndim(mass) else float(mass)
-    lin = u[:, :1] / m * thrust_direction(x[:, 3:6])
-    lin[:, 2] -= gravity
-    ang = u[:, 1:] / J + gyroscopic_terms(x[:, 9:12], J)
-    return np.concatenate([lin, ang], axis=1)
+    out = np.empty((x.shape[0], 6))
+    out[:, :3] = u[:, :1] / m * thrust_direction(x[:, 3:6])
+    out[:, 2] -= gravity
+    out[:, 3:] = u[:, 1:] / J + gyroscopic_terms(x[:, 9:12], J)
+    return out
 
 
 def derivatives(x: np.ndarray, u: np.ndarray, w: np.ndarray, mass: np.ndarray | float, J: np.ndarray,
@@ -180,4 +194,7 @@ def derivatives(x: np.ndarray, u: np.ndarray, w: np.ndarray, mass: np.ndarray | 
     :param J: inertia diagonals, (3,) or (N, 3)
     :param gravity: g (m/s^2)
     """
-    return np.concatenate([x[:, 6:12], accelerations(x, u, mass, J, gravity) + w], axis=1)
+    out = np.empty_like(x)
+    out[:, :6] = x[:, 6:12]
+    out[:, 6:] = accelerations(x, u, mass, J, gravity) + w
+    return out

@@ -77,7 +77,11 @@ def euler_rate_matrix(attitude: np.ndarray) -> np.ndarray:
 
 def gyroscopic_torque(omega: np.ndarray, J: np.ndarray) -> np.ndarray:
     """omega x (J omega) for rates (N, 3) and inertia diagonals J of shape (3,) or (N, 3)."""
-    return np.cross(omega, J * omega)
+    h = J * omega
+    p, q, r = omega[:, 0], omega[:, 1], omega[:, 2]
+    hx, hy, hz = h[:, 0], h[:, 1], h[:, 2]
+    # the cross product written out (np.cross computes the same products; its axis handling costs ~20 us)
+    return np.stack([q * hz - r * hy, r * hx - p * hz, p * hy - q * hx], axis=1)
 
 
 def derivatives(x: np.ndarray, u: np.ndarray, w: np.ndarray, J: np.ndarray) -> np.ndarray:

@@ -15,11 +15,70 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from uavgym.control import Controller, ControllerFactory, resolve
+from uavgym.control import Controller, ControllerFactory, ControlSpec, Measurement, resolve
 from uavgym.validation import check_action
 
 EXPERT_OBS_CLIP = 2.0
 """The expert's normalised command is clipped to +-2 in the observation (1 = the input limit)."""
+
+
+# The pieces below are shared by ResidualWrapper (one env) and uavgym.vector.residual (N copies); arrays
+# may carry a leading copy axis or not.
+
+
+def check_residual_settings(beta: object, action_repeat: object) -> tuple[float, int]:
+    """``(beta, action_repeat)`` as numbers, or a ValueError naming the bad one and the rule."""
+    if not (isinstance(beta, (int, float)) and 0 < beta <= 1):
+        raise ValueError(f"beta must be a number in (0, 1], got {beta!r}")
+    if not (isinstance(action_repeat, (int, np.integer)) and action_repeat >= 1):
+        raise ValueError(f"action_repeat must be an integer >= 1, got {action_repeat!r}")
+    return float(beta), int(action_repeat)
+
+
+def build_expert(expert: Controller | ControllerFactory | str, spec: ControlSpec, num_envs: int) -> Controller:
+    """A controller instance from a controller, a class or factory ``(spec, num_envs)``, or ``"module:Class"``."""
+    if isinstance(expert, (str, type)) or (callable(expert) and not hasattr(expert, "act")):
+        expert = resolve(expert)(spec, num_envs)
+    if not isinstance(expert, Controller):
+        raise TypeError(f"expert must follow uavgym.control.Controller, got {type(expert).__name__}")
+    return expert
+
+
+def residual_spaces(inner: spaces.Box, num_inputs: int) -> tuple[spaces.Box, spaces.Box]:
+    """The residual env's action space (the correction) and observation space (inner obs + expert command)."""
+    m = num_inputs
+    action_space = spaces.Box(-1.0, 1.0, shape=(m,), dtype=np.float32)
+    low = np.concatenate([inner.low, np.full(m, -EXPERT_OBS_CLIP)]).astype(np.float32)
+    high = np.concatenate([inner.high, np.full(m, EXPERT_OBS_CLIP)]).astype(np.float32)
+    return action_space, spaces.Box(low, high, dtype=np.float32)
+
+
+def residual_input(beta: float, action: np.ndarray, u_max: np.ndarray) -> np.ndarray:
+    """The correction beta * a * u_max (physical units) for normalised actions ``a``."""
+    return beta * action * u_max
+
+
+def residual_command(spec: ControlSpec, expert_input: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    """The wrapped env's normalised action for the expert's input plus the correction (N m), float32."""
+    return np.clip(spec.normalize(expert_input + residual), -1.0, 1.0).astype(np.float32)
+
+
+def with_expert_input(spec: ControlSpec, obs: np.ndarray, expert_input: np.ndarray) -> np.ndarray:
+    """The wrapped env's observation followed by the expert's normalised command, clipped to +-2."""
+    u_e = np.clip(spec.normalize(expert_input), -EXPERT_OBS_CLIP, EXPERT_OBS_CLIP)
+    return np.concatenate([obs, u_e], axis=-1).astype(np.float32)
+
+
+def expert_act(expert: Controller, measurement: Measurement, last: np.ndarray | None) -> np.ndarray:
+    """The expert's input (N, m) for ``measurement``; a copy whose input is not finite (after a diverged step
+    the measurement may be non-finite) keeps its ``last`` input, so the observation stays finite."""
+    with np.errstate(all="ignore"):
+        u = np.asarray(expert.act(measurement), dtype=float)
+    if last is not None:
+        bad = ~np.isfinite(u).all(axis=-1)
+        if bad.any():
+            u = np.where(bad[..., None], last, u)
+    return u
 
 
 class ResidualWrapper(gym.Wrapper):
@@ -54,28 +113,14 @@ class ResidualWrapper(gym.Wrapper):
         action_repeat: int = 1,
     ) -> None:
         super().__init__(env)
-        if not (isinstance(beta, (int, float)) and 0 < beta <= 1):
-            raise ValueError(f"beta must be a number in (0, 1], got {beta!r}")
-        if not (isinstance(action_repeat, (int, np.integer)) and action_repeat >= 1):
-            raise ValueError(f"action_repeat must be an integer >= 1, got {action_repeat!r}")
+        self.beta, self.action_repeat = check_residual_settings(beta, action_repeat)
         base = env.unwrapped
         if not hasattr(base, "control_spec"):
             raise TypeError(f"{type(base).__name__} has no control_spec: wrap a uavgym env")
         self.control_spec = base.control_spec
-        if isinstance(expert, (str, type)) or (callable(expert) and not hasattr(expert, "act")):
-            expert = resolve(expert)(self.control_spec, 1)
-        if not isinstance(expert, Controller):
-            raise TypeError(f"expert must follow uavgym.control.Controller, got {type(expert).__name__}")
-        self.expert = expert
-        self.beta = float(beta)
-        self.action_repeat = int(action_repeat)
-        m = self.control_spec.num_inputs
+        self.expert = build_expert(expert, self.control_spec, 1)
         self.u_max = np.asarray(self.control_spec.input_high, dtype=float)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(m,), dtype=np.float32)
-        inner = env.observation_space
-        low = np.concatenate([inner.low, np.full(m, -EXPERT_OBS_CLIP)]).astype(np.float32)
-        high = np.concatenate([inner.high, np.full(m, EXPERT_OBS_CLIP)]).astype(np.float32)
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space, self.observation_space = residual_spaces(env.observation_space, self.control_spec.num_inputs)
         self._expert_input: np.ndarray | None = None
 
     def _expert_step(self) -> np.ndarray:
@@ -84,15 +129,11 @@ class ResidualWrapper(gym.Wrapper):
         After a diverged step the measurement may be non-finite; the previous input is kept then, so the
         observation handed to the learner stays finite.
         """
-        with np.errstate(all="ignore"):
-            u = np.asarray(self.expert.act(self.env.unwrapped.measurement), dtype=float)[0]
-        if np.all(np.isfinite(u)) or self._expert_input is None:
-            self._expert_input = u
+        self._expert_input = expert_act(self.expert, self.env.unwrapped.measurement, self._expert_input)[0]
         return self._expert_input
 
     def _observe(self, obs: np.ndarray) -> np.ndarray:
-        u_e = np.clip(self.control_spec.normalize(self._expert_input), -EXPERT_OBS_CLIP, EXPERT_OBS_CLIP)
-        return np.concatenate([obs, u_e]).astype(np.float32)
+        return with_expert_input(self.control_spec, obs, self._expert_input)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
@@ -104,11 +145,11 @@ class ResidualWrapper(gym.Wrapper):
         if self._expert_input is None:
             raise RuntimeError("call reset() before step()")
         a = check_action(action, self.action_space.shape)
-        residual = self.beta * a * self.u_max
+        residual = residual_input(self.beta, a, self.u_max)
         total = 0.0
         for _ in range(self.action_repeat):
             expert_input = self._expert_input
-            command = np.clip(self.control_spec.normalize(expert_input + residual), -1.0, 1.0).astype(np.float32)
+            command = residual_command(self.control_spec, expert_input, residual)
             obs, reward, terminated, truncated, info = self.env.step(command)
             total += float(reward)
             info = dict(info, expert_input=expert_input, residual_input=residual)

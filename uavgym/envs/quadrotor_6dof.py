@@ -1,0 +1,399 @@
+"""``uavgym/QuadrotorTrajectory-v0``: quadrotor 6-DOF trajectory tracking under lumped disturbances (paper 003)."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from uavgym import metrics
+from uavgym.control import ControlSpec, Measurement
+from uavgym.effects.disturbances import PowerSinusoidSumState
+from uavgym.effects.saturation import saturate, saturated
+from uavgym.integrators import integrate_zoh, substeps_for
+from uavgym.plants import quadrotor_6dof as plant
+from uavgym.references import RampSinusoid
+from uavgym.rewards import TrackingReward
+from uavgym.scenarios.quadrotor_6dof import TrajectoryScenario, get_scenario
+from uavgym.validation import check_action
+
+OBS_POSITION = 1.0
+"""Position-error scale of the observation (m)."""
+OBS_VELOCITY = 2.0
+"""Velocity scale of the observation (m/s)."""
+OBS_ANGLE = 0.5
+"""Attitude scale of the observation (rad)."""
+OBS_RATE = 5.0
+"""Euler-rate scale of the observation (rad/s)."""
+OBS_ACCELERATION = 5.0
+"""Reference-acceleration scale of the observation (m/s^2)."""
+OBS_SIZE = 22
+"""Length of the flat observation."""
+
+CONVERGENCE_BAND = 0.05
+"""Position error (m, every axis) inside which the vehicle counts as converged (our choice, 1 % of the
+paper's largest initial error, 5 % of the helix radius)."""
+
+DEFAULT_REWARD = TrackingReward(error_scale=0.1, error_shape="log")
+"""Our choice: log-shaped, 0.1 m (or rad of yaw) costs log 2 per step, so the paper's 5.4 m initial z error
+does not drown the centimetre errors that matter after convergence."""
+
+TERMINATION_REASONS = {
+    1: "non-finite state (the simulation diverged)",
+    2: f"attitude beyond |phi|, |theta| <= {plant.MAX_TILT} rad",
+    3: f"Euler-angle rate beyond {plant.MAX_RATE} rad/s",
+    4: f"position more than {plant.MAX_POSITION_ERROR} m from the reference",
+}
+
+
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Angles wrapped onto [-pi, pi)."""
+    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+class TrajectoryBatch:
+    """N copies of the 6-DOF plant in one scenario, stepped together (the batch-first core of the env).
+
+    Holds the true state, the per-copy plant mass, inertia, reference and disturbance parameters, and the
+    time; turns rotor-thrust commands into the next state, the reward and the truth for metrics. Same
+    interface as :class:`uavgym.envs.quadrotor_attitude.AttitudeBatch`.
+    """
+
+    def __init__(
+        self,
+        scenario: TrajectoryScenario,
+        params: plant.QuadrotorParams,
+        num_envs: int,
+        reward: TrackingReward,
+    ) -> None:
+        self.scenario = scenario
+        self.params = params
+        self.num_envs = num_envs
+        self.reward_weights = reward
+        self.substeps = substeps_for(scenario.control_period, scenario.physics_step)
+        self.dt = scenario.control_period
+        lo, hi = np.full(4, params.thrust_min), np.full(4, params.thrust_max)
+        self.thrust_center = 0.5 * (lo + hi)
+        self.thrust_half = 0.5 * (hi - lo)
+        self.spec = ControlSpec(
+            dt=self.dt,
+            input_low=lo,
+            input_high=hi,
+            model=params,
+            input_names=("F1", "F2", "F3", "F4"),
+            observe=self.observation,
+            observation_size=OBS_SIZE,
+        )
+        self.x = np.zeros((num_envs, 12))
+        self.t = np.zeros(num_envs)
+        self.step_count = np.zeros(num_envs, dtype=np.int64)
+        self.last_input = np.zeros((num_envs, 4))
+        self.first = np.ones(num_envs, dtype=bool)
+        self.mass = np.full(num_envs, params.mass)
+        self.J = np.tile(params.J, (num_envs, 1))
+        self.reference_params = np.tile(scenario.reference.params(), (num_envs, 1, 1))
+        self.disturbance = (
+            PowerSinusoidSumState(scenario.disturbance, num_envs) if scenario.disturbance is not None else None
+        )
+
+    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
+        """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
+
+        Draw order per copy (fixed, so seeds reproduce): initial state, reference, mass and inertia
+        factors, disturbance.
+        """
+        for rng, row in zip(rngs, rows):
+            self.x[row] = self.scenario.sample_initial_state(rng)
+            self.reference_params[row] = self.scenario.sample_reference(rng)
+            mass_factor, inertia_factor = self.scenario.sample_model_scale(rng)
+            self.mass[row] = self.params.mass * mass_factor
+            self.J[row] = self.params.J * inertia_factor
+        if self.disturbance is not None:
+            self.disturbance.reset(rngs, rows)
+        rows = np.asarray(rows, dtype=int)
+        self.t[rows] = 0.0
+        self.step_count[rows] = 0
+        self.last_input[rows] = 0.0
+        self.first[rows] = True
+
+    def disturbance_at(self, t: np.ndarray) -> np.ndarray:
+        """True d1..d6 (N, 6) at times t (N,)."""
+        if self.disturbance is None:
+            return np.zeros((self.num_envs, 6))
+        return self.disturbance(t)
+
+    def reference_at(self, t: np.ndarray) -> np.ndarray:
+        """[x_d, y_d, z_d, psi_d] and their first two derivatives, (N, 3, 4)."""
+        return RampSinusoid.evaluate(t, self.reference_params)
+
+    def measurement(self) -> Measurement:
+        """What the vehicle measures now (this plant: the exact 12-entry state)."""
+        return Measurement(
+            t=self.t.copy(),
+            y=self.x.copy(),
+            reference=self.reference_at(self.t),
+            last_input=self.last_input.copy(),
+            first=self.first.copy(),
+        )
+
+    def observation(self, m: Measurement) -> np.ndarray:
+        """Normalised flat observation (N, 22) built from a measurement (see the env docstring)."""
+        y, ref = m.y, m.reference
+        e_pos = y[:, 0:3] - ref[:, 0, 0:3]
+        e_vel = y[:, 6:9] - ref[:, 1, 0:3]
+        e_yaw = wrap_angle(y[:, 5] - ref[:, 0, 3])[:, None]
+        obs = np.concatenate(
+            [
+                e_pos / OBS_POSITION,
+                e_vel / OBS_VELOCITY,
+                y[:, 3:5] / OBS_ANGLE,
+                e_yaw / OBS_ANGLE,
+                y[:, 9:12] / OBS_RATE,
+                ref[:, 1, 0:3] / OBS_VELOCITY,
+                ref[:, 2, 0:3] / OBS_ACCELERATION,
+                (m.last_input - self.thrust_center) / self.thrust_half,
+            ],
+            axis=1,
+        )
+        return obs.astype(np.float32)
+
+    def tracking_error(self, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """[e_x, e_y, e_z, e_psi] (N, 4): position minus reference (m), yaw error wrapped onto [-pi, pi)."""
+        e = x[:, [0, 1, 2, 5]] - ref[:, 0]
+        e[:, 3] = wrap_angle(e[:, 3])
+        return e
+
+    def truth(self) -> dict[str, np.ndarray]:
+        """Hidden truth for metrics at the current time."""
+        ref = self.reference_at(self.t)
+        return {
+            "time": self.t.copy(),
+            "position": self.x[:, 0:3].copy(),
+            "attitude": self.x[:, 3:6].copy(),
+            "velocity": self.x[:, 6:9].copy(),
+            "euler_rate": self.x[:, 9:12].copy(),
+            "reference": ref[:, 0].copy(),
+            "tracking_error": self.tracking_error(self.x, ref),
+            "disturbance": self.disturbance_at(self.t),
+        }
+
+    def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """Apply rotor-thrust commands F1..F4 (N, 4) in N for one control period.
+
+        The thrusts are clipped to [thrust_min, thrust_max] with :func:`uavgym.effects.saturation.saturate`
+        about the middle of the range, mapped onto U1..U4 (paper 003's rotor mapping) and held over the
+        period.
+
+        :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
+            truncated (N,), and the truth after the step plus the applied/commanded thrusts, saturation
+            and the applied U1..U4.
+        """
+        p = self.params
+        deviation = command - self.thrust_center
+        applied = self.thrust_center + saturate(deviation, self.thrust_half)
+        sat_mask = saturated(deviation, self.thrust_half)
+        body = plant.thrusts_to_inputs(applied, p.arm_length, p.drag_coefficient)
+        t0 = self.t.copy()
+        mass, J, g = self.mass, self.J, p.gravity
+
+        def f(x: np.ndarray, tau: float) -> np.ndarray:
+            return plant.derivatives(x, body, self.disturbance_at(t0 + tau), mass, J, g)
+
+        with np.errstate(all="ignore"):
+            x_new = integrate_zoh(f, self.x, self.dt, self.substeps)
+        self.step_count += 1
+        self.t = self.step_count * self.dt
+        self.x = x_new
+        self.last_input = applied
+        self.first[:] = False
+
+        code = np.zeros(self.num_envs, dtype=np.int64)
+        finite = np.all(np.isfinite(x_new), axis=1)
+        code[~finite] = 1
+        with np.errstate(all="ignore"):
+            tilt = np.any(np.abs(np.nan_to_num(x_new[:, 3:5], nan=np.inf)) > plant.MAX_TILT, axis=1)
+            fast = np.any(np.abs(np.nan_to_num(x_new[:, 9:12], nan=np.inf)) > plant.MAX_RATE, axis=1)
+            info = self.truth()
+            far = ~(np.linalg.norm(info["tracking_error"][:, :3], axis=1) <= plant.MAX_POSITION_ERROR)
+        code[finite & tilt] = 2
+        code[finite & ~tilt & fast] = 3
+        code[finite & ~tilt & ~fast & far] = 4
+        truncated = self.step_count >= self.scenario.num_steps
+
+        w = self.reward_weights
+        err = np.nan_to_num(info["tracking_error"], nan=0.0, posinf=0.0, neginf=0.0)
+        normalized = (applied - self.thrust_center) / self.thrust_half
+        reward = -(
+            w.error_cost(err)
+            + w.effort * np.mean(normalized**2, axis=1)
+            + w.saturation * np.mean(sat_mask, axis=1)
+        )
+        reward = np.where(code > 0, -w.termination_penalty, reward)
+        info.update(applied_input=applied, commanded_input=command.copy(), saturated=sat_mask, body_input=body)
+        return reward, code, truncated, info
+
+
+def _row(batch_info: dict[str, np.ndarray], row: int = 0) -> dict[str, Any]:
+    """One copy's entries of a batch info dict, copied so later steps cannot change them."""
+    return {k: (v[row].item() if v.ndim == 1 else v[row].copy()) for k, v in batch_info.items()}
+
+
+class QuadrotorTrajectoryEnv(gym.Env):
+    """Quadrotor 6-DOF trajectory tracking with rotor-thrust limits and lumped disturbances (paper 003).
+
+    The plant is paper 003's Newton-Euler model (:mod:`uavgym.plants.quadrotor_6dof`): translational
+    accelerations from the total thrust U1 and the attitude, Euler-angle accelerations from U2..U4 with the
+    gyroscopic coupling terms, lumped disturbances d1..d6 on every channel. The task is to follow the
+    scenario's position-and-yaw reference with four rotor thrusts.
+
+    ## Action space
+
+    ``Box(-1, 1, (4,), float32)``: normalised rotor thrusts F1..F4; ``F = thrust_min + (a + 1) / 2 *
+    (thrust_max - thrust_min)``, i.e. -1 is a stopped rotor and +1 full thrust (10 N by default, our
+    choice, see :class:`~uavgym.plants.quadrotor_6dof.QuadrotorParams`); hover is a = -0.02. Actions
+    outside [-1, 1], NaN/inf or of the wrong shape raise.
+
+    ## Observation space
+
+    ``Box(-inf, inf, (22,), float32)``, built only from what the vehicle measures (here, the exact state)
+    and the reference:
+
+    | index | quantity | scale |
+    |---|---|---|
+    | 0-2 | position error p - p_d | / 1 m |
+    | 3-5 | velocity error v - v_d | / 2 m/s |
+    | 6-7 | measured phi, theta | / 0.5 rad |
+    | 8 | yaw error psi - psi_d, wrapped onto [-pi, pi) | / 0.5 rad |
+    | 9-11 | measured Euler rates | / 5 rad/s |
+    | 12-14 | reference velocity v_d | / 2 m/s |
+    | 15-17 | reference acceleration a_d | / 5 m/s^2 |
+    | 18-21 | thrusts applied over the last period, normalised like the action | |
+
+    Controllers get the same information in structured form through ``env.unwrapped.measurement``
+    (:class:`uavgym.control.Measurement`: ``y`` is the 12-entry state, ``reference`` is
+    [x_d, y_d, z_d, psi_d] with two derivatives).
+
+    ## Reward
+
+    :class:`uavgym.rewards.TrackingReward` on e = [e_x, e_y, e_z, e_psi] with our weights
+    (:data:`DEFAULT_REWARD`): ``-log(1 + (||e|| / 0.1)^2) - 0.01 * mean(a_applied^2) - 0.1 * (fraction of
+    saturated rotors)`` per step, and ``-100`` on a diverged step.
+
+    ## Starting state and scenarios
+
+    Set by the scenario (:mod:`uavgym.scenarios.quadrotor_6dof`): ``paper`` (default), ``paper-nominal``,
+    ``randomized``.
+
+    ## Episode end
+
+    ``terminated`` when the state goes non-finite, |phi| or |theta| exceeds 1.2 rad, an Euler rate exceeds
+    50 rad/s, or the position is more than 20 m from the reference; ``info["termination"]`` says which.
+    ``truncated`` at the scenario's duration (20 s, 4000 steps at the 5 ms control period; physics: one RK4 step
+    per period with zero-order hold of the thrusts).
+
+    ## Info
+
+    ``time`` (s, after the step), ``position``, ``attitude``, ``velocity``, ``euler_rate``, ``reference``
+    ([x_d, y_d, z_d, psi_d]), ``tracking_error`` ([e_x, e_y, e_z, e_psi], m and rad), ``disturbance``
+    (true d1..d6), ``applied_input`` (saturated thrusts held over the step, N), ``commanded_input`` (N),
+    ``saturated`` (per-rotor bool), ``body_input`` (applied U1..U4).
+
+    ## Arguments
+
+    ``gym.make("uavgym/QuadrotorTrajectory-v0", scenario="paper", params=None, reward=None)``
+
+    :param scenario: a scenario name or a :class:`TrajectoryScenario`
+    :param params: plant parameters (:class:`QuadrotorParams`); the paper's and our thrust limits by default
+    :param reward: reward weights (:class:`TrackingReward`); :data:`DEFAULT_REWARD` by default
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        scenario: str | TrajectoryScenario = "paper",
+        params: plant.QuadrotorParams | None = None,
+        reward: TrackingReward | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r} is not supported (this env has no renderer)")
+        self.scenario = get_scenario(scenario)
+        self.params = params if params is not None else plant.QuadrotorParams()
+        if not isinstance(self.params, plant.QuadrotorParams):
+            raise TypeError(f"params must be a QuadrotorParams, got {type(self.params).__name__}")
+        if reward is not None and not isinstance(reward, TrackingReward):
+            raise TypeError(f"reward must be a TrackingReward, got {type(reward).__name__}")
+        self.batch = TrajectoryBatch(self.scenario, self.params, 1, reward or DEFAULT_REWARD)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
+        self.measurement: Measurement | None = None
+
+    @property
+    def control_spec(self) -> ControlSpec:
+        """Sample time, thrust limits and the nominal model, for building controllers."""
+        return self.batch.spec
+
+    def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
+        """Paper 003's metrics of one recorded episode (:func:`uavgym.rollout.rollout`), in SI units.
+
+        - ``rmse_x_m``, ``rmse_y_m``, ``rmse_z_m``, ``rmse_psi_rad``: :func:`~uavgym.metrics.rmse_per_axis`
+          over t >= the scenario's ``steady_state_from`` (paper 003's RMSE_i; the window is our reading)
+        - ``sdte_m``: :func:`~uavgym.metrics.sdte` of the position errors over the same window
+        - ``convergence_s``: :func:`~uavgym.metrics.settling_time` of the 3 position errors, band
+          :data:`CONVERGENCE_BAND` (0.05 m)
+        - ``overshoot_pct``: the largest :func:`~uavgym.metrics.overshoot` of the x, y, z errors, each
+          scaled by its own initial error (axes that start inside the band are skipped), in %
+        - ``saturation_pct``: :func:`~uavgym.metrics.saturation_occurrence` of the rotor thrusts
+        - ``diverged``: 1 if the episode was terminated (the windowed metrics are then inf)
+        """
+        sc = self.scenario
+        t, e = np.asarray(trajectory["time"]), np.asarray(trajectory["tracking_error"])
+        sat = metrics.saturation_occurrence(trajectory["saturated"])
+        out: dict[str, float] = {}
+        window = t >= sc.steady_state_from
+        if trajectory["termination"] is None and np.any(window):
+            rmse = metrics.rmse_per_axis(e[window])
+            out.update(rmse_x_m=rmse[0], rmse_y_m=rmse[1], rmse_z_m=rmse[2], rmse_psi_rad=rmse[3],
+                       sdte_m=metrics.sdte(e[window, :3]))
+        else:
+            out.update({k: float("inf") for k in ("rmse_x_m", "rmse_y_m", "rmse_z_m", "rmse_psi_rad", "sdte_m")})
+        out["convergence_s"] = metrics.settling_time(t, e[:, :3], band=CONVERGENCE_BAND)
+        out["overshoot_pct"] = 100.0 * position_overshoot(t, e[:, :3])
+        out["saturation_pct"] = 100.0 * sat.fraction
+        out["diverged"] = float(trajectory["termination"] is not None)
+        return {k: float(v) for k, v in out.items()}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self.batch.reset([self.np_random], [0])
+        self.measurement = self.batch.measurement()
+        info = _row(self.batch.truth())
+        return self.batch.observation(self.measurement)[0], info
+
+    def step(self, action):
+        if self.measurement is None:
+            raise RuntimeError("call reset() before step()")
+        a = check_action(action, self.action_space.shape)
+        thrust = self.batch.spec.denormalize(a)[None, :]
+        previous_obs = self.batch.observation(self.measurement)[0]
+        reward, code, truncated, info = self.batch.step(thrust)
+        info = _row(info)
+        terminated = bool(code[0] > 0)
+        if terminated:
+            info["termination"] = TERMINATION_REASONS[int(code[0])]
+        self.measurement = self.batch.measurement()
+        obs = self.batch.observation(self.measurement)[0]
+        if not np.all(np.isfinite(obs)):
+            obs = previous_obs
+        return obs, float(reward[0]), terminated, bool(truncated[0]), info
+
+
+def position_overshoot(t: np.ndarray, e: np.ndarray, band: float = CONVERGENCE_BAND) -> float:
+    """max over the axes of :func:`uavgym.metrics.overshoot` of e_i with scale |e_i(0)|, for the axes whose
+    initial error is at least ``band`` (a fraction; 0 if none is)."""
+    values = [metrics.overshoot(t, e[:, i], abs(float(e[0, i])), band=band)
+              for i in range(e.shape[1]) if abs(e[0, i]) >= band]
+    return max(values, default=0.0)

@@ -1,0 +1,376 @@
+"""``uavgym/QuadrotorDelay-v0``: quadrotor (or one axis of it) with input and measurement delays (paper 002)."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from uavgym import metrics
+from uavgym.control import ControlSpec, Measurement
+from uavgym.effects.delay import TimeDelayState
+from uavgym.effects.disturbances import FilteredWhiteNoiseState, StepDisturbanceState
+from uavgym.effects.saturation import saturate, saturated
+from uavgym.envs.quadrotor_attitude import _row
+from uavgym.integrators import integrate_zoh, substeps_for
+from uavgym.plants import quadrotor_delay as plant
+from uavgym.rewards import TrackingReward
+from uavgym.scenarios.quadrotor_delay import DelayScenario, get_scenario
+from uavgym.validation import check_action
+
+OBS_ERROR = 0.05
+"""Tracking-error scale of the observation (rad, or m for the height)."""
+
+DEFAULT_REWARD = TrackingReward(error_scale=0.02, error_shape="log")
+"""The delay env's reward weights (our choice: 0.02 rad ~ 1.1 deg costs log 2 per step)."""
+
+TERMINATION_REASONS = {
+    1: "non-finite state (the simulation diverged)",
+    2: f"angle beyond {plant.MAX_TILT} rad (|phi|, |theta|, or |y| of the double integrator)",
+    3: f"angular rate beyond {plant.MAX_RATE} rad/s",
+    4: f"height beyond +-{plant.MAX_ALTITUDE} m of the start",
+}
+
+
+class DelayBatch:
+    """N copies of a paper-002 plant with delays in one scenario, stepped together (the env's batch-first core).
+
+    Per control period: the command is saturated (:func:`uavgym.effects.saturation.saturate`, around the
+    middle of each input's range), pushed into the input delay line, and the input that comes out (the one
+    applied h1 earlier) drives the plant, held over the period with the disturbance sampled at the
+    period's start (zero-order hold of both); RK4 sub-steps integrate the plant. The new state goes into the
+    measurement delay line; what comes out is the measurement. Before t = 0 the plant was at rest at x(0)
+    under the trim input (hover thrust), which fills both lines at reset.
+
+    Same interface as :class:`uavgym.envs.quadrotor_attitude.AttitudeBatch`: ``reset(rngs, rows)``,
+    ``measurement()``, ``observation(m)``, ``current_observation()``, ``truth(rows)``, ``step(command)``,
+    ``spec``.
+    """
+
+    def __init__(self, scenario: DelayScenario, num_envs: int, reward: TrackingReward) -> None:
+        p = scenario.plant
+        self.scenario, self.params, self.num_envs, self.reward_weights = scenario, p, num_envs, reward
+        self.dt = scenario.control_period
+        self.substeps = substeps_for(scenario.control_period, scenario.physics_step)
+        self.m, self.n = scenario.channels, len(p.state_names)
+        self.quadrotor = isinstance(p, plant.QuadrotorParams)
+        self.low, self.high = p.input_low, p.input_high
+        self.center, self.half = 0.5 * (self.low + self.high), 0.5 * (self.high - self.low)
+        self.trim = p.trim
+        self.position_index = np.asarray(p.position_index)
+        self.model = scenario.model()
+        self.observation_size = self.n + 3 * self.m
+        self.spec = ControlSpec(
+            dt=self.dt,
+            input_low=self.low.copy(),
+            input_high=self.high.copy(),
+            model=self.model,
+            input_names=tuple(p.input_names),
+            observe=self.observation,
+            observation_size=self.observation_size,
+        )
+        state_scale = p.obs_scale()
+        self._obs_scale = np.concatenate(
+            [state_scale, state_scale[self.position_index], np.full(self.m, OBS_ERROR)]
+        )
+        self.delay = TimeDelayState(scenario.delay, num_envs, self.dt, self.m, p.state_axis)
+        self.gust = FilteredWhiteNoiseState(scenario.gust, num_envs, self.dt) if scenario.gust is not None else None
+        self.load = StepDisturbanceState(scenario.load, num_envs) if scenario.load is not None else None
+        self.x = np.zeros((num_envs, self.n))
+        self.y = np.zeros((num_envs, self.n))
+        self.t = np.zeros(num_envs)
+        self.step_count = np.zeros(num_envs, dtype=np.int64)
+        self.last_input = np.tile(self.trim, (num_envs, 1))
+        self.first = np.ones(num_envs, dtype=bool)
+        self.gain_scale = np.ones((num_envs, self.m))
+
+    # ---------------------------------------------------------------- episode start
+
+    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
+        """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
+
+        Draw order per copy (fixed, so seeds reproduce): initial state, plant-gain factor, delays, gusts,
+        load steps.
+        """
+        rows = np.asarray(rows, dtype=int)
+        rngs = list(rngs)
+        for rng, row in zip(rngs, rows):
+            self.x[row] = self.scenario.sample_initial_state(rng)
+            self.gain_scale[row] = self.scenario.sample_gain_scale(rng)
+        self.delay.reset(rngs, rows, self.trim, self.x[rows])
+        if self.gust is not None:
+            self.gust.reset(rngs, rows)
+        if self.load is not None:
+            self.load.reset(rngs, rows)
+        self.y = self.y.copy()
+        self.y[rows] = self.x[rows]
+        self.t = self.t.copy()
+        self.t[rows] = 0.0
+        self.step_count[rows] = 0
+        self.last_input = self.last_input.copy()
+        self.last_input[rows] = self.trim
+        self.first[rows] = True
+
+    # ---------------------------------------------------------------- what is known
+
+    @property
+    def plant_input_steps(self) -> np.ndarray:
+        """The plant's input delay of each copy and channel (N, m), control periods."""
+        return self.delay.input_steps
+
+    @property
+    def plant_output_steps(self) -> np.ndarray:
+        """The plant's measurement delay of each copy and channel (N, m), control periods."""
+        return self.delay.output_steps
+
+    def disturbance_now(self) -> np.ndarray:
+        """True w (N, m) held over the period that starts now (input units; acceleration for (35))."""
+        w = np.zeros((self.num_envs, self.m))
+        if self.gust is not None:
+            w = w + self.gust.value(self.t)
+        if self.load is not None:
+            w = w + self.load(self.t)
+        return w
+
+    def reference_at(self, t: np.ndarray) -> np.ndarray:
+        """r and its first two derivatives, (N, 3, m)."""
+        return self.scenario.reference(t)
+
+    def measurement(self) -> Measurement:
+        """What the vehicle knows now: the state measured h2 late, y(t) = x(t - h2) (1)."""
+        return Measurement(
+            t=self.t.copy(),
+            y=self.y.copy(),
+            reference=self.reference_at(self.t),
+            last_input=self.last_input.copy(),
+            first=self.first.copy(),
+        )
+
+    def observation(self, m: Measurement) -> np.ndarray:
+        """Normalised flat observation (N, n + 3 m) built from a measurement (see the env docstring)."""
+        ref = m.reference[:, 0]
+        pos = m.y[:, self.position_index]
+        scaled = np.concatenate([m.y, ref, pos - ref], axis=1) / self._obs_scale
+        u = self.spec.normalize(m.last_input)
+        return np.concatenate([scaled, u], axis=1).astype(np.float32)
+
+    def current_observation(self, m: Measurement | None = None) -> np.ndarray:
+        """``observation(measurement())`` of the current state."""
+        return self.observation(m if m is not None else self.measurement())
+
+    def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
+        ref = self.reference_at(self.t)[:, 0]
+        out = self.x[:, self.position_index]
+        info = {
+            "time": self.t.copy(),
+            "state": self.x.copy(),
+            "output": out,
+            "reference": ref,
+            "tracking_error": out - ref,
+            "disturbance": self.disturbance_now(),
+        }
+        if rows is not None:
+            rows = np.asarray(rows, dtype=int)
+            info = {k: v[rows] for k, v in info.items()}
+        return info
+
+    # ---------------------------------------------------------------- one control period
+
+    def _integrate(self, acting: np.ndarray, w: np.ndarray) -> np.ndarray:
+        p = self.params
+        if self.quadrotor:
+            inertia = np.ascontiguousarray(p.I / self.gain_scale[:, :3])
+            mass = p.mass / self.gain_scale[:, 3]
+            omega_r = plant.rotor_speed_sum(acting, p)
+
+            def f(x: np.ndarray, tau: float) -> np.ndarray:
+                return plant.quadrotor_derivatives(x, acting, w, inertia, mass, p.rotor_inertia, omega_r)
+        else:
+            b = p.b * self.gain_scale
+
+            def f(x: np.ndarray, tau: float) -> np.ndarray:
+                return plant.double_integrator_derivatives(x, acting, w, b)
+
+        with np.errstate(all="ignore"):
+            return integrate_zoh(f, self.x, self.dt, self.substeps)
+
+    def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """Apply physical commands (N, m) for one control period.
+
+        :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
+            truncated (N,), and the truth after the step plus ``applied_input`` (the saturated command, which
+            enters the delay line), ``delayed_input`` (the input that acted on the plant over the step,
+            u(t - h1)), ``commanded_input`` and ``saturated``.
+        """
+        command = np.asarray(command, dtype=float)
+        if command.shape != (self.num_envs, self.m):
+            raise ValueError(f"command must have shape {(self.num_envs, self.m)}, got {command.shape}")
+        applied = self.center + saturate(command - self.center, self.half)
+        sat_mask = saturated(command - self.center, self.half)
+        acting = self.delay.input_line.push(applied)
+        w = self.disturbance_now()
+        if self.gust is not None:
+            self.gust.advance()
+        x_new = self._integrate(acting, w)
+        self.step_count = self.step_count + 1
+        self.t = self.step_count * self.dt
+        self.x = x_new
+        self.y = self.delay.output_line.push(x_new)
+        self.last_input = applied
+        self.first = np.zeros(self.num_envs, dtype=bool)
+
+        finite = np.isfinite(x_new).all(axis=1)
+        size = np.nan_to_num(np.abs(x_new), nan=np.inf)
+        if self.quadrotor:
+            tilt = (size[:, :2] > plant.MAX_TILT).any(axis=1)
+            fast = (size[:, 3:6] > plant.MAX_RATE).any(axis=1)
+            high = size[:, 6] > plant.MAX_ALTITUDE
+        else:
+            tilt = size[:, 0] > plant.MAX_TILT
+            fast = size[:, 1] > plant.MAX_RATE
+            high = np.zeros(self.num_envs, dtype=bool)
+        code = np.where(finite, np.where(tilt, 2, np.where(fast, 3, np.where(high, 4, 0))), 1)
+        truncated = self.step_count >= self.scenario.num_steps
+
+        info = self.truth()
+        rw = self.reward_weights
+        err = info["tracking_error"]
+        if not finite.all():
+            err = np.nan_to_num(err, nan=0.0, posinf=0.0, neginf=0.0)
+        effort = np.mean(((applied - self.trim) / self.half) ** 2, axis=1)
+        reward = -(rw.error_cost(err) + rw.effort * effort + rw.saturation * np.mean(sat_mask, axis=1))
+        reward = np.where(code > 0, -rw.termination_penalty, reward)
+        info.update(applied_input=applied, delayed_input=acting, commanded_input=command.copy(), saturated=sat_mask)
+        return reward, code, truncated, info
+
+
+class QuadrotorDelayEnv(gym.Env):
+    """Quadrotor attitude and height (or one axis of it) with input and measurement delays (paper 002).
+
+    Plants (:mod:`uavgym.plants.quadrotor_delay`): the rotational model (32) with the gyroscopic term
+    J_r Omega and the altitude model (33) (``paper-hover``, ``flight``, ``randomized``), or one axis as the
+    double integrator (35) (``siso``). The input reaches the plant h1 late and the state is measured h2 late
+    (:mod:`uavgym.effects.delay`, exact at the control period); wind gusts (low-pass filtered white noise)
+    and input load steps disturb it. The task is to follow the reference (angles, height) from delayed
+    measurements only.
+
+    ## Action space
+
+    ``Box(-1, 1, (m,), float32)``, m = 1 (``siso``) or 4: normalised inputs mapped affinely onto each input's
+    range, ``u = low + (a + 1)(high - low)/2``: torques +-(0.733, 0.733, 0.153) N m and thrust [0, 2 m g] for
+    the OS4 vehicle, +-0.733 N m for ``siso`` (our choices, :class:`~uavgym.plants.quadrotor_delay.QuadrotorParams`).
+    Actions outside [-1, 1], non-finite or of the wrong shape raise.
+
+    ## Observation space
+
+    ``Box(-inf, inf, (n + 3 m,), float32)`` (5 for ``siso``, 20 otherwise), built only from the delayed
+    measurement y(t) = x(t - h2) and the reference:
+
+    | block | quantity | scale |
+    |---|---|---|
+    | n | measured state (angles, rates, height, climb rate) | / 0.5 rad, 2 rad/s, 1 m, 1 m/s |
+    | m | reference r(t) | / 0.5 rad or 1 m |
+    | m | measured position - reference | / 0.05 rad (m) |
+    | m | the input applied over the last period (before the input delay) | normalised to [-1, 1] |
+
+    Controllers get the same information as a :class:`uavgym.control.Measurement` through
+    ``env.unwrapped.measurement``; ``control_spec.model`` (a
+    :class:`~uavgym.scenarios.quadrotor_delay.DelayModel`) tells them the nominal model, the delays they
+    design for (h_model) and the experiment's omega_c and T_f.
+
+    ## Reward
+
+    :class:`uavgym.rewards.TrackingReward` with ``error_scale = 0.02`` and the log shape on the true
+    tracking error (rad and m alike), effort on the input's distance from trim, ``-100`` on a diverged step
+    (weights: ours).
+
+    ## Scenarios
+
+    ``siso``, ``paper-hover`` (default), ``flight``, ``randomized``
+    (:mod:`uavgym.scenarios.quadrotor_delay`, which says what is the paper's and what is ours).
+
+    ## Episode end
+
+    ``terminated`` when the state goes non-finite, an angle exceeds 1.2 rad, a rate 30 rad/s or the height
+    20 m (``info["termination"]`` says which); ``truncated`` at the scenario's duration.
+
+    ## Info
+
+    ``time``, ``state`` (true), ``output`` (true angles/height), ``reference``, ``tracking_error`` (true
+    output - reference), ``disturbance`` (true w held over the next period); after a step also
+    ``applied_input`` (saturated command, entering the input delay), ``delayed_input`` (what acted on the
+    plant over the step), ``commanded_input``, ``saturated``.
+
+    ## Arguments
+
+    ``gym.make("uavgym/QuadrotorDelay-v0", scenario="paper-hover", reward=None)``
+
+    :param scenario: a scenario name or a :class:`~uavgym.scenarios.quadrotor_delay.DelayScenario`
+    :param reward: reward weights (:class:`TrackingReward`)
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: str | DelayScenario = "paper-hover", reward: TrackingReward | None = None,
+                 render_mode: str | None = None) -> None:
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r} is not supported (this env has no renderer)")
+        self.scenario = get_scenario(scenario)
+        self.params = self.scenario.plant
+        self.batch = DelayBatch(self.scenario, 1, reward or DEFAULT_REWARD)
+        m = self.scenario.channels
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(m,), dtype=np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.batch.observation_size,), dtype=np.float32)
+        self.measurement: Measurement | None = None
+
+    @property
+    def control_spec(self) -> ControlSpec:
+        """Sample time, input limits and the told model (:class:`DelayModel`), for building controllers."""
+        return self.batch.spec
+
+    def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
+        """Metrics of one recorded episode (:func:`uavgym.rollout.rollout`), SI units.
+
+        - ``rms_<axis>``: RMS tracking error of each axis over t >= ``steady_state_from`` (rad or m)
+        - ``rms``: RMS of the error vector's norm over the same window
+        - ``max_abs_error``: the largest |error| of any axis over the whole run
+        - ``saturation_pct``: :func:`~uavgym.metrics.saturation_occurrence` fraction, in %
+        - ``diverged``: 1 if the episode was terminated
+        """
+        sc = self.scenario
+        t, e = np.asarray(trajectory["time"]), np.asarray(trajectory["tracking_error"])
+        out: dict[str, float] = {}
+        ok = t[-1] >= sc.steady_state_from
+        for i, name in enumerate(sc.plant.axis_names):
+            out[f"rms_{name}"] = metrics.steady_state_rms(t, e[:, i], sc.steady_state_from) if ok else float("inf")
+        out["rms"] = metrics.steady_state_rms(t, e, sc.steady_state_from) if ok else float("inf")
+        out["max_abs_error"] = float(np.max(np.abs(e)))
+        out["saturation_pct"] = 100.0 * metrics.saturation_occurrence(trajectory["saturated"]).fraction
+        out["diverged"] = float(trajectory["termination"] is not None)
+        return out
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self.batch.reset([self.np_random], [0])
+        self.measurement = self.batch.measurement()
+        return self.batch.observation(self.measurement)[0], _row(self.batch.truth())
+
+    def step(self, action):
+        if self.measurement is None:
+            raise RuntimeError("call reset() before step()")
+        a = check_action(action, self.action_space.shape)
+        command = self.batch.spec.denormalize(a)[None, :]
+        previous_obs = self.batch.observation(self.measurement)[0]
+        reward, code, truncated, info = self.batch.step(command)
+        info = _row(info)
+        terminated = bool(code[0] > 0)
+        if terminated:
+            info["termination"] = TERMINATION_REASONS[int(code[0])]
+        self.measurement = self.batch.measurement()
+        obs = self.batch.observation(self.measurement)[0]
+        if not np.all(np.isfinite(obs)):
+            obs = previous_obs
+        return obs, float(reward[0]), terminated, bool(truncated[0]), info

@@ -1,0 +1,75 @@
+"""Compiled kernels for the hot loops of the plants (numba), each with a pure-numpy twin.
+
+The numpy code in ``uavgym/plants`` and ``uavgym/integrators.py`` is the specification; a kernel here does
+the same arithmetic copy by copy in one compiled loop, because at small N the cost of a numpy step is the
+per-call overhead of its many small array operations, not the arithmetic. Tests compare every kernel
+against its numpy twin (to 1e-12; the kernels call the C library's ``tan`` where numpy uses its own SIMD
+``tan``, so the last bit can differ). A kernel treats each copy on its own, so copy ``i`` of a batch of N
+gets the same bits as a batch of one.
+
+Kernels are used when numba imports and the environment variable ``UAVGYM_NUMBA`` is not ``0``; otherwise
+every env runs its numpy path. numba is imported, and a kernel compiled (then cached on disk), only when a
+kernel is first needed, so ``import uavgym`` stays cheap.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from functools import lru_cache
+from typing import Callable
+
+ENV_VAR = "UAVGYM_NUMBA"
+"""Set to ``0`` to run the pure-numpy paths everywhere."""
+
+
+@lru_cache(maxsize=None)
+def enabled() -> bool:
+    """True when kernels are used: numba is importable and ``UAVGYM_NUMBA`` is not ``0``."""
+    if os.environ.get(ENV_VAR, "1").strip() == "0":
+        return False
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def njit(fn: Callable) -> Callable:
+    """``numba.njit`` with the settings every uavgym kernel uses.
+
+    IEEE arithmetic (no ``fastmath``: no reassociation, no fused multiply-add), so a kernel reproduces its
+    numpy twin operation by operation; numpy's error model (a division by zero gives inf or nan, as in
+    numpy, instead of raising); ``cache=True`` so a process compiles it once per machine; ``nogil=True`` so
+    a caller may run copies on several threads.
+    """
+    import numba
+
+    return numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")(fn)
+
+
+MIN_ROWS_PER_THREAD = 1024
+"""Copies per thread below which splitting a kernel call over threads costs more than it saves."""
+
+_pools: dict[int, ThreadPoolExecutor] = {}
+
+
+def for_row_chunks(call: Callable[[slice], None], num_rows: int, threads: int) -> None:
+    """Run ``call(rows)`` over contiguous chunks of ``range(num_rows)``, on up to ``threads`` threads.
+
+    For kernels compiled with ``nogil``: each chunk's copies are computed exactly as in one call (the
+    copies are independent), so the result does not depend on ``threads``. The calling thread runs the
+    first chunk; fewer than :data:`MIN_ROWS_PER_THREAD` copies per thread are not split.
+    """
+    chunks = max(1, min(int(threads), num_rows // MIN_ROWS_PER_THREAD))
+    if chunks == 1:
+        call(slice(0, num_rows))
+        return
+    pool = _pools.get(chunks - 1)
+    if pool is None:
+        pool = _pools[chunks - 1] = ThreadPoolExecutor(chunks - 1, thread_name_prefix="uavgym-kernel")
+    bounds = [num_rows * k // chunks for k in range(chunks + 1)]
+    futures = [pool.submit(call, slice(bounds[k], bounds[k + 1])) for k in range(1, chunks)]
+    call(slice(bounds[0], bounds[1]))
+    for future in futures:
+        future.result()

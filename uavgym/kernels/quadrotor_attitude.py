@@ -1,0 +1,194 @@
+"""Kernels of the quadrotor attitude env: the plant over one control period, and the whole batch step.
+
+Numpy twins (the specification; tests compare each kernel against its twin):
+
+- :func:`integrate_zoh` is :func:`uavgym.integrators.integrate_zoh` over
+  :func:`uavgym.plants.quadrotor_attitude.derivatives`, with the torque held and the scenario's sinusoidal
+  disturbance ``d_i(t) = A_i sin(w_i t + phi_i)`` evaluated at each RK4 stage's time;
+- :func:`step` is the numpy path of :meth:`uavgym.envs.quadrotor_attitude.AttitudeBatch.step`
+  (saturation, integration, termination code, truth, reward) plus
+  :meth:`~uavgym.envs.quadrotor_attitude.AttitudeBatch.observation` of the measurement after the step.
+
+Each repeats its twin's arithmetic in the same order, one copy at a time. Importing this module imports numba.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uavgym.kernels import njit
+
+
+@njit
+def derivatives(phi, theta, p, q, r, tx, ty, tz, jx, jy, jz):
+    """x_dot of one copy for the total torque ``sat(tau) + d`` = (tx, ty, tz); psi does not enter.
+
+        Theta_dot = W(Theta) omega,   J omega_dot = -omega x (J omega) + sat(tau) + d
+    """
+    sp, cp = math.sin(phi), math.cos(phi)
+    ct, tt = math.cos(theta), math.tan(theta)
+    # W(Theta) omega, row by row (W[1, 0] = W[2, 0] = 0)
+    phi_dot = (p + (sp * tt) * q) + (cp * tt) * r
+    theta_dot = cp * q - sp * r
+    psi_dot = (sp / ct) * q + (cp / ct) * r
+    # omega x (J omega)
+    hx, hy, hz = jx * p, jy * q, jz * r
+    gx = q * hz - r * hy
+    gy = r * hx - p * hz
+    gz = p * hy - q * hx
+    return phi_dot, theta_dot, psi_dot, (tx - gx) / jx, (ty - gy) / jy, (tz - gz) / jz
+
+
+@njit
+def disturbance(dist, i, t):
+    """d(t) of copy ``i`` (``dist[i]`` rows: amplitude, angular frequency, phase per channel)."""
+    return (
+        dist[i, 0, 0] * math.sin(dist[i, 1, 0] * t + dist[i, 2, 0]),
+        dist[i, 0, 1] * math.sin(dist[i, 1, 1] * t + dist[i, 2, 1]),
+        dist[i, 0, 2] * math.sin(dist[i, 1, 2] * t + dist[i, 2, 2]),
+    )
+
+
+@njit
+def total_torque(ux, uy, uz, dist, has_dist, i, t):
+    """Applied torque plus the disturbance of copy ``i`` at time ``t``."""
+    if not has_dist:  # the numpy path adds a zero disturbance; so do we (it turns -0.0 into +0.0)
+        return ux + 0.0, uy + 0.0, uz + 0.0
+    dx, dy, dz = disturbance(dist, i, t)
+    return ux + dx, uy + dy, uz + dz
+
+
+@njit
+def integrate_copy(x, i, ux, uy, uz, jx, jy, jz, dist, has_dist, t0, period, substeps):
+    """State of copy ``i`` after one control period of ``substeps`` RK4 steps with the torque held."""
+    phi, theta, psi, p, q, r = x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5]
+    h = period / substeps
+    half = 0.5 * h
+    sixth = h / 6.0
+    tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, i, t0 + 0.0)
+    for k in range(substeps):
+        tau = k * h
+        if k > 0 and tau != (k - 1) * h + h:  # this stage's time differs from the last stage's: evaluate
+            tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, i, t0 + tau)
+        a0, a1, a2, a3, a4, a5 = derivatives(phi, theta, p, q, r, tx, ty, tz, jx, jy, jz)
+        mx, my, mz = total_torque(ux, uy, uz, dist, has_dist, i, t0 + (tau + 0.5 * h))
+        b0, b1, b2, b3, b4, b5 = derivatives(
+            phi + half * a0, theta + half * a1, p + half * a3, q + half * a4, r + half * a5, mx, my, mz, jx, jy, jz
+        )
+        c0, c1, c2, c3, c4, c5 = derivatives(
+            phi + half * b0, theta + half * b1, p + half * b3, q + half * b4, r + half * b5, mx, my, mz, jx, jy, jz
+        )
+        tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, i, t0 + (tau + h))
+        d0, d1, d2, d3, d4, d5 = derivatives(
+            phi + h * c0, theta + h * c1, p + h * c3, q + h * c4, r + h * c5, tx, ty, tz, jx, jy, jz
+        )
+        phi = phi + sixth * (((a0 + 2.0 * b0) + 2.0 * c0) + d0)
+        theta = theta + sixth * (((a1 + 2.0 * b1) + 2.0 * c1) + d1)
+        psi = psi + sixth * (((a2 + 2.0 * b2) + 2.0 * c2) + d2)
+        p = p + sixth * (((a3 + 2.0 * b3) + 2.0 * c3) + d3)
+        q = q + sixth * (((a4 + 2.0 * b4) + 2.0 * c4) + d4)
+        r = r + sixth * (((a5 + 2.0 * b5) + 2.0 * c5) + d5)
+    return phi, theta, psi, p, q, r
+
+
+@njit
+def integrate_zoh(x, u, J, dist, has_dist, t0, period, substeps, out):
+    """Advance every copy over one control period: ``substeps`` RK4 steps with ``u`` held.
+
+    :param x: states (N, 6) at the start of the period
+    :param u: applied (saturated) torques (N, 3), N m
+    :param J: inertia diagonals (N, 3)
+    :param dist: disturbance parameters (N, 3, 3): rows amplitude, angular frequency, phase per channel
+    :param has_dist: False when the scenario has no disturbance (``dist`` is then not read)
+    :param t0: times (N,) at the start of the period
+    :param period: control period (s)
+    :param substeps: RK4 steps per period
+    :param out: (N, 6) array that receives the states at the end of the period
+    """
+    for i in range(x.shape[0]):
+        s = integrate_copy(
+            x, i, u[i, 0], u[i, 1], u[i, 2], J[i, 0], J[i, 1], J[i, 2], dist, has_dist, t0[i], period, substeps
+        )
+        for j in range(6):
+            out[i, j] = s[j]
+
+
+@njit
+def clip(v, limit):
+    """np.clip(v, -limit, limit) (a NaN stays NaN)."""
+    if v < -limit:
+        return -limit
+    if v > limit:
+        return limit
+    return v
+
+
+@njit
+def step(
+    x, command, J, dist, has_dist, t0, t, ref, period, substeps, limit,
+    max_tilt, max_rate, error_scale, log_error, effort, saturation, penalty, obs_scale,
+    x_out, applied, saturated, code, reward, error, d_now, obs,
+):
+    """One control period of every copy, as ``AttitudeBatch.step`` and ``AttitudeBatch.observation`` do it.
+
+    Inputs as :func:`integrate_zoh`, plus the commanded torques ``command`` (N, 3), the times after the
+    step ``t`` (N,), the reference after the step ``ref`` (N, 3, 3), the torque limit, the envelope
+    (``max_tilt``, ``max_rate``), the reward weights (``log_error``: the ``"log"`` error shape) and the
+    observation's per-entry scales ``obs_scale`` (18,). Writes the new states, the applied torques and the
+    saturation mask, the termination code (0 running, 1 non-finite, 2 tilt, 3 rate), the reward, the
+    tracking error and the disturbance after the step, and the float32 observation of the new measurement.
+    """
+    m = 3.0
+    for i in range(x.shape[0]):
+        # actuator saturation
+        ux, uy, uz = clip(command[i, 0], limit), clip(command[i, 1], limit), clip(command[i, 2], limit)
+        applied[i, 0], applied[i, 1], applied[i, 2] = ux, uy, uz
+        n_sat = 0
+        for j in range(3):
+            saturated[i, j] = abs(command[i, j]) >= limit
+            n_sat += saturated[i, j]
+        # the plant over the period
+        s = integrate_copy(x, i, ux, uy, uz, J[i, 0], J[i, 1], J[i, 2], dist, has_dist, t0[i], period, substeps)
+        finite = True
+        for j in range(6):
+            x_out[i, j] = s[j]
+            finite = finite and math.isfinite(s[j])
+        # termination code
+        if not finite:
+            code[i] = 1
+        elif abs(s[0]) > max_tilt or abs(s[1]) > max_tilt:
+            code[i] = 2
+        elif abs(s[3]) > max_rate or abs(s[4]) > max_rate or abs(s[5]) > max_rate:
+            code[i] = 3
+        else:
+            code[i] = 0
+        # truth after the step
+        for j in range(3):
+            error[i, j] = s[j] - ref[i, 0, j]
+        if has_dist:
+            d_now[i, 0], d_now[i, 1], d_now[i, 2] = disturbance(dist, i, t[i])
+        else:
+            d_now[i, 0], d_now[i, 1], d_now[i, 2] = 0.0, 0.0, 0.0
+        # reward (TrackingReward)
+        if code[i] > 0:
+            reward[i] = -penalty
+        else:
+            e0, e1, e2 = error[i, 0], error[i, 1], error[i, 2]
+            cost = ((e0 * e0 + e1 * e1) + e2 * e2) / (error_scale * error_scale)
+            if log_error:
+                cost = math.log1p(cost)
+            a0, a1, a2 = ux / limit, uy / limit, uz / limit
+            energy = ((a0 * a0 + a1 * a1) + a2 * a2) / m
+            reward[i] = -((cost + effort * energy) + saturation * (n_sat / m))
+        # observation of the new measurement: [att, rate, ref, ref_rate, att - ref, last input] / scales
+        for j in range(6):
+            obs[i, j] = np.float32(s[j] / obs_scale[j])
+        for j in range(3):
+            obs[i, 6 + j] = np.float32(ref[i, 0, j] / obs_scale[6 + j])
+            obs[i, 9 + j] = np.float32(ref[i, 1, j] / obs_scale[9 + j])
+            obs[i, 12 + j] = np.float32(error[i, j] / obs_scale[12 + j])
+        obs[i, 15] = np.float32(ux / obs_scale[15])
+        obs[i, 16] = np.float32(uy / obs_scale[16])
+        obs[i, 17] = np.float32(uz / obs_scale[17])
