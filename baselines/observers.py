@@ -53,9 +53,13 @@ class MomentumDisturbanceObserver:
         :param last_input: input applied over the last period (N, m)
         :param running: copies that were already running at the previous step (N,)
         """
-        r = running
-        self.h_hat[r] += dt * (self._rate[r] + last_input[r] + self.estimate[r])
-        self.integral[r] += dt * self._innovation[r]
+        if running.all():  # the usual case: no masked indexing
+            self.h_hat += dt * (self._rate + last_input + self.estimate)
+            self.integral += dt * self._innovation
+        else:
+            r = running
+            self.h_hat[r] += dt * (self._rate[r] + last_input[r] + self.estimate[r])
+            self.integral[r] += dt * self._innovation[r]
         innovation = momentum - self.h_hat
         self.estimate = self.eps1 * innovation + self.eps2 * self.integral
         self._innovation = innovation

@@ -14,7 +14,13 @@ import numpy as np
 from baselines.command_filter import FiniteTimeCommandFilter, signed_power
 from baselines.observers import MomentumDisturbanceObserver
 from uavgym.control import ControlSpec, Measurement
-from uavgym.plants.quadrotor_attitude import AttitudeParams, euler_rate_matrix, gyroscopic_torque
+from uavgym.plants.quadrotor_attitude import (
+    AttitudeParams,
+    euler_rate_matrix,
+    euler_rate_matrix_inverse,
+    gyroscopic_torque,
+    mat_vec,
+)
 
 
 @dataclass(frozen=True)
@@ -110,11 +116,11 @@ class FiniteTimeBackstepping:
         """Restart the observer, filter and compensation signals of all copies (or of ``mask``)."""
         self._fresh[:] = True if mask is None else (self._fresh | np.asarray(mask, dtype=bool))
 
-    def _virtual_law(self, W: np.ndarray, z1: np.ndarray, ref_rate: np.ndarray) -> np.ndarray:
+    def _virtual_law(self, Winv: np.ndarray, z1: np.ndarray, ref_rate: np.ndarray) -> np.ndarray:
         g = self.gains
         gamma1 = z1 - self.kappa1
         rhs = ref_rate - g.d1 * z1 - g.m1 * signed_power(gamma1, 2 * g.p - 1)
-        return np.linalg.solve(W, rhs[..., None])[..., 0]
+        return mat_vec(Winv, rhs)
 
     def _rate_feedback(self, z2: np.ndarray, gamma2: np.ndarray) -> np.ndarray:
         g = self.gains
@@ -124,33 +130,31 @@ class FiniteTimeBackstepping:
         g, dt, J = self.gains, self.spec.dt, self.J
         attitude, omega = m.y[:, :3], m.y[:, 3:]
         start = self._fresh | m.first
+        any_start = bool(start.any())
         running = ~start
         W = euler_rate_matrix(attitude)
         WT = np.swapaxes(W, 1, 2)
         z1 = attitude - m.reference[:, 0]
 
         gyro = gyroscopic_torque(omega, J)
-        self.observer.start(start, J * omega)
+        if any_start:
+            self.observer.start(start, J * omega)
+            self.kappa1[start] = 0.0
+            self.kappa2[start] = 0.0
         d_hat = self.observer.update(dt, J * omega, -gyro, m.last_input, running)
 
-        self.kappa1[start] = 0.0
-        self.kappa2[start] = 0.0
-        alpha_d = self._virtual_law(W, z1, m.reference[:, 1])
-        self.filter.start(start, alpha_d)
+        alpha_d = self._virtual_law(euler_rate_matrix_inverse(attitude), z1, m.reference[:, 1])
+        if any_start:
+            self.filter.start(start, alpha_d)
         alpha, alpha_dot = self.filter.step(dt, alpha_d)
         self._fresh[:] = False
 
         z2 = omega - alpha
         gamma2 = z2 - self.kappa2
-        WTz1 = np.einsum("nij,nj->ni", WT, z1)
-        tau = gyro - d_hat + J * (alpha_dot - self._rate_feedback(z2, gamma2) - WTz1)
+        tau = gyro - d_hat + J * (alpha_dot - self._rate_feedback(z2, gamma2) - mat_vec(WT, z1))
 
-        kappa1_dot = (
-            -g.d1 * self.kappa1
-            + np.einsum("nij,nj->ni", W, alpha - alpha_d + self.kappa2)
-            - g.l1 * np.sign(self.kappa1)
-        )
-        kappa2_dot = -g.d2 * self.kappa2 - np.einsum("nij,nj->ni", WT, self.kappa1) - g.l2 * np.sign(self.kappa2)
+        kappa1_dot = -g.d1 * self.kappa1 + mat_vec(W, alpha - alpha_d + self.kappa2) - g.l1 * np.sign(self.kappa1)
+        kappa2_dot = -g.d2 * self.kappa2 - mat_vec(WT, self.kappa1) - g.l2 * np.sign(self.kappa2)
         self.kappa1 = self.kappa1 + dt * kappa1_dot
         self.kappa2 = self.kappa2 + dt * kappa2_dot
         return tau
@@ -182,11 +186,11 @@ class PrintedLawBackstepping(FiniteTimeBackstepping):
     :class:`FiniteTimeBackstepping` does.
     """
 
-    def _virtual_law(self, W: np.ndarray, z1: np.ndarray, ref_rate: np.ndarray) -> np.ndarray:
+    def _virtual_law(self, Winv: np.ndarray, z1: np.ndarray, ref_rate: np.ndarray) -> np.ndarray:
         g = self.gains
         gamma1 = z1 - self.kappa1
         rhs = ref_rate - g.m1 * signed_power(z1, g.p) - signed_power(gamma1, 2 * g.p - 1)
-        return np.linalg.solve(W, rhs[..., None])[..., 0]
+        return mat_vec(Winv, rhs)
 
     def _rate_feedback(self, z2: np.ndarray, gamma2: np.ndarray) -> np.ndarray:
         g = self.gains
@@ -250,7 +254,7 @@ class CascadedPID:
         attitude, omega = m.y[:, :3], m.y[:, 3:]
         angle_error = m.reference[:, 0] - attitude
         euler_rate = m.reference[:, 1] + g.angle_p * angle_error + g.angle_i * self.angle_integral
-        omega_c = np.linalg.solve(euler_rate_matrix(attitude), euler_rate[..., None])[..., 0]
+        omega_c = mat_vec(euler_rate_matrix_inverse(attitude), euler_rate)
         rate_error = omega_c - omega
         tau = self.J * (g.rate_p * rate_error + g.rate_i * self.rate_integral)
         free = np.abs(tau) < self.limit

@@ -10,10 +10,11 @@ import numpy as np
 
 def saturate(u: np.ndarray, limit: np.ndarray | float) -> np.ndarray:
     """Clip ``u`` elementwise to ``[-limit, limit]``; ``limit`` broadcasts against ``u`` and must be > 0."""
-    limit = np.asarray(limit, dtype=float)
-    if np.any(~(limit > 0)):
-        raise ValueError(f"saturation limit must be positive, got {limit!r}")
-    return np.clip(u, -limit, limit)
+    if not (isinstance(limit, (int, float)) and limit > 0):  # the common scalar case needs no array check
+        limit = np.asarray(limit, dtype=float)
+        if np.any(~(limit > 0)):
+            raise ValueError(f"saturation limit must be positive, got {limit!r}")
+    return np.minimum(np.maximum(u, -limit), limit)
 
 
 def saturated(u: np.ndarray, limit: np.ndarray | float) -> np.ndarray:

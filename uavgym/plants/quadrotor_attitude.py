@@ -75,6 +75,31 @@ def euler_rate_matrix(attitude: np.ndarray) -> np.ndarray:
     return W
 
 
+def euler_rate_matrix_inverse(attitude: np.ndarray) -> np.ndarray:
+    """W(Theta)^-1 of shape (N, 3, 3), in closed form (omega = W^-1 Theta_dot):
+
+        W^-1 = [[1, 0, -s_theta], [0, c_phi, s_phi c_theta], [0, -s_phi, c_phi c_theta]]
+
+    (Beard & McLain, *Small Unmanned Aircraft*, 2012, eq. 3.3 inverted; exact wherever W is defined.)
+    """
+    phi, theta = attitude[:, 0], attitude[:, 1]
+    sp, cp = np.sin(phi), np.cos(phi)
+    st, ct = np.sin(theta), np.cos(theta)
+    Winv = np.zeros(attitude.shape[:-1] + (3, 3))
+    Winv[:, 0, 0] = 1.0
+    Winv[:, 0, 2] = -st
+    Winv[:, 1, 1] = cp
+    Winv[:, 1, 2] = sp * ct
+    Winv[:, 2, 1] = -sp
+    Winv[:, 2, 2] = cp * ct
+    return Winv
+
+
+def mat_vec(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Row-wise M_n v_n for matrices (N, a, b) and vectors (N, b): shape (N, a)."""
+    return np.matmul(M, v[..., None])[..., 0]
+
+
 def gyroscopic_torque(omega: np.ndarray, J: np.ndarray) -> np.ndarray:
     """omega x (J omega) for rates (N, 3) and inertia diagonals J of shape (3,) or (N, 3)."""
     h = J * omega
@@ -93,6 +118,6 @@ def derivatives(x: np.ndarray, u: np.ndarray, w: np.ndarray, J: np.ndarray) -> n
     :param J: inertia diagonals, shape (3,) or (N, 3), kg m^2 (one per copy when they are randomised)
     """
     attitude, omega = x[:, :3], x[:, 3:]
-    theta_dot = np.einsum("nij,nj->ni", euler_rate_matrix(attitude), omega)
+    theta_dot = mat_vec(euler_rate_matrix(attitude), omega)
     omega_dot = (u + w - gyroscopic_torque(omega, J)) / J
     return np.concatenate([theta_dot, omega_dot], axis=1)
