@@ -35,12 +35,14 @@ def make_vec(env_id=ENV_ID, num_envs=3, **kwargs):
     return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
 
 
-def actions(num_envs, steps, seed=0, push=True):
-    """Random actions; copy 0 pushes with full roll torque, so it terminates (tilt) now and then."""
+def actions(num_envs, steps, seed=0, push=True, dim=3):
+    """Random actions; copy 0 pushes with its first input at the limit (full roll torque on the attitude
+    plant, so it terminates (tilt) now and then)."""
     rng = np.random.default_rng(seed)
-    out = rng.uniform(-1, 1, (steps, num_envs, 3)).astype(np.float32)
+    out = rng.uniform(-1, 1, (steps, num_envs, dim)).astype(np.float32)
     if push:
-        out[:, 0] = (1.0, 0.0, 0.0)
+        out[:, 0] = 0.0
+        out[:, 0, 0] = 1.0
     return out
 
 
@@ -164,7 +166,7 @@ def _compare_with_sync(env_id, mode, steps=70, num_envs=4, **kwargs):
     assert_same_info(i1, i2)
     ends = 0
     ends_mask = np.zeros(num_envs, dtype=bool)
-    for t, a in enumerate(actions(num_envs, steps)):
+    for t, a in enumerate(actions(num_envs, steps, dim=native.single_action_space.shape[0])):
         if mode == "Disabled" and ends_mask.any():  # Disabled: the user resets the ended copies
             options = {"reset_mask": ends_mask.copy()}
             o1, i1 = native.reset(options=dict(options))
@@ -424,3 +426,28 @@ def test_fixed_start_shortcut_sets_what_the_per_copy_draws_set(scenario):
     if fast.disturbance is not None:
         assert fast.disturbance.params.tobytes() == slow.disturbance.params.tobytes()
     assert AttitudeBatch(get_scenario("randomized"), plant.AttitudeParams(), 2, TrackingReward())._fixed_start is None
+
+
+# ---------------------------------------------------------------- other plants inherit the pattern
+
+TRAJECTORY_ID = "uavgym/QuadrotorTrajectory-v0"
+
+
+@pytest.mark.parametrize("env_id", [TRAJECTORY_ID, "uavgym/QuadrotorTrajectory-Residual-v0"])
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_trajectory_vector_env_matches_sync_vector_env(env_id, mode):
+    from uavgym.scenarios.quadrotor_6dof import get_scenario as trajectory_scenario
+
+    short = dataclasses.replace(
+        trajectory_scenario("randomized"), name="short-randomized", duration=0.1, steady_state_from=0.0
+    )
+    assert _compare_with_sync(env_id, mode, steps=45, scenario=short) >= 2
+
+
+@pytest.mark.parametrize("env_id", ["uavgym/QuadrotorDelay-v0", "uavgym/QuadrotorDelay-Residual-v0"])
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_delay_vector_env_matches_sync_vector_env(env_id, mode):
+    from uavgym.scenarios.quadrotor_delay import get_scenario as delay_scenario
+
+    short = dataclasses.replace(delay_scenario("randomized"), name="short-randomized", duration=0.2)
+    assert _compare_with_sync(env_id, mode, steps=45, scenario=short) >= 2

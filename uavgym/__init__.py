@@ -44,11 +44,13 @@ _register(
 _register(
     "uavgym/QuadrotorTrajectory-v0",
     entry_point="uavgym.envs.quadrotor_6dof:QuadrotorTrajectoryEnv",
+    vector_entry_point="uavgym.vector.quadrotor_6dof:QuadrotorTrajectoryVectorEnv",
 )
 
 _register(
     "uavgym/QuadrotorTrajectory-Residual-v0",
     entry_point="uavgym.wrappers.residual:make_residual_env",
+    vector_entry_point="uavgym.vector.residual:make_residual_vector_env",
     kwargs={
         "env_id": "uavgym/QuadrotorTrajectory-v0",
         "expert": "baselines.quadrotor_6dof:NPBSSM",
@@ -60,11 +62,13 @@ _register(
 _register(
     "uavgym/QuadrotorDelay-v0",
     entry_point="uavgym.envs.quadrotor_delay:QuadrotorDelayEnv",
+    vector_entry_point="uavgym.vector.quadrotor_delay:QuadrotorDelayVectorEnv",
 )
 
 _register(
     "uavgym/QuadrotorDelay-Residual-v0",
     entry_point="uavgym.wrappers.residual:make_residual_env",
+    vector_entry_point="uavgym.vector.residual:make_residual_vector_env",
     kwargs={
         "env_id": "uavgym/QuadrotorDelay-v0",
         "expert": "baselines.quadrotor_delay:PredictorUDE",

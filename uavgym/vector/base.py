@@ -387,3 +387,48 @@ def _overwrite_rows(infos: dict[str, Any], reset_infos: Mapping[str, Any], rows:
                 del infos[key], infos[f"_{key}"]
                 continue
         infos[f"_{key}"] = mask
+
+
+class PlantVectorEnv(BatchVectorEnv):
+    """The vector env of a plant whose single env is a ``gymnasium.Env`` over a batch of one.
+
+    A plant's vector env is this class with two attributes set: ``single_env`` (the env class; it must
+    have ``batch``, ``scenario`` and ``params`` attributes) and ``termination_reasons``. The single env is
+    built first (its argument checks and spaces are the vector env's), then its batch class for N copies
+    (:meth:`make_batch`).
+
+    :param num_envs: number of copies N
+    :param autoreset_mode: ``"NextStep"`` (default), ``"SameStep"`` or ``"Disabled"``
+    :param max_episode_steps: optional extra truncation (the env truncates itself at the scenario's duration)
+    :param env_kwargs: the single env's arguments (``scenario``, ``params``, ``reward``, ...)
+    """
+
+    single_env: type[gym.Env]
+    termination_reasons: Mapping[int, str]
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
+        **env_kwargs: Any,
+    ) -> None:
+        if not (isinstance(num_envs, int) and num_envs >= 1):
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        single = self.single_env(**env_kwargs)
+        batch = self.make_batch(single, num_envs)
+        super().__init__(
+            batch,
+            single.observation_space,
+            single.action_space,
+            self.termination_reasons,
+            autoreset_mode=autoreset_mode,
+            max_episode_steps=max_episode_steps,
+        )
+        self.scenario = single.scenario
+        self.params = single.params
+
+    @staticmethod
+    def make_batch(single: gym.Env, num_envs: int) -> Any:
+        """The single env's batch class built for ``num_envs`` copies (override if its signature differs)."""
+        return type(single.batch)(single.scenario, single.params, num_envs, single.batch.reward_weights)

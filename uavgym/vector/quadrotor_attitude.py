@@ -9,11 +9,11 @@ from typing import Any
 
 from gymnasium.vector import AutoresetMode
 
-from uavgym.envs.quadrotor_attitude import TERMINATION_REASONS, AttitudeBatch, QuadrotorAttitudeEnv
-from uavgym.vector.base import BatchVectorEnv
+from uavgym.envs.quadrotor_attitude import TERMINATION_REASONS, QuadrotorAttitudeEnv
+from uavgym.vector.base import PlantVectorEnv
 
 
-class QuadrotorAttitudeVectorEnv(BatchVectorEnv):
+class QuadrotorAttitudeVectorEnv(PlantVectorEnv):
     """``num_envs`` copies of :class:`~uavgym.envs.quadrotor_attitude.QuadrotorAttitudeEnv` stepped as one
     :class:`~uavgym.envs.quadrotor_attitude.AttitudeBatch` (spaces, reward, info and episode end: the single
     env's docstring; autoreset and seeding: :class:`~uavgym.vector.base.BatchVectorEnv`).
@@ -32,6 +32,9 @@ class QuadrotorAttitudeVectorEnv(BatchVectorEnv):
         do not depend on it
     """
 
+    single_env = QuadrotorAttitudeEnv
+    termination_reasons = TERMINATION_REASONS
+
     def __init__(
         self,
         num_envs: int = 1,
@@ -43,20 +46,15 @@ class QuadrotorAttitudeVectorEnv(BatchVectorEnv):
         max_episode_steps: int | None = None,
         threads: int = 1,
     ) -> None:
-        if not (isinstance(num_envs, int) and num_envs >= 1):
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        single = QuadrotorAttitudeEnv(scenario=scenario, params=params, reward=reward, render_mode=render_mode)
-        batch = AttitudeBatch(single.scenario, single.params, num_envs, single.batch.reward_weights)
         if not (isinstance(threads, int) and threads >= 1):
             raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
-        batch.threads = threads
         super().__init__(
-            batch,
-            single.observation_space,
-            single.action_space,
-            TERMINATION_REASONS,
+            num_envs,
             autoreset_mode=autoreset_mode,
             max_episode_steps=max_episode_steps,
+            scenario=scenario,
+            params=params,
+            reward=reward,
+            render_mode=render_mode,
         )
-        self.scenario = single.scenario
-        self.params = single.params
+        self.batch.threads = threads
