@@ -42,7 +42,7 @@ too. The funnels of CLBS were widened once after the first try left the funnel a
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -16,6 +16,10 @@ def require_positive(name: str, value: float | Iterable[float]) -> None:
 
 def check_action(action: object, shape: tuple[int, ...]) -> np.ndarray:
     """Return ``action`` as a float array of ``shape`` with entries in [-1, 1], or raise a clear error."""
+    if type(action) is np.ndarray and action.shape == shape and action.dtype.kind == "f":  # the usual case
+        a = action.astype(np.float64)
+        if (np.abs(a) <= 1.0 + 1e-6).all():  # False for NaN and inf, which the checks below reject
+            return np.minimum(np.maximum(a, -1.0), 1.0)
     arr = np.asarray(action)
     if arr.dtype.kind not in "fiu":
         raise TypeError(f"action must be a numeric array, got dtype {arr.dtype} ({action!r})")

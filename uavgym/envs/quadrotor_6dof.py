@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from uavgym import metrics
 from uavgym.control import ControlSpec, Measurement
+from uavgym.envs.base import BatchEnv
 from uavgym.effects.disturbances import PowerSinusoidSumState
 from uavgym.effects.saturation import saturate, saturated
 from uavgym.integrators import integrate_zoh, substeps_for
@@ -17,7 +17,6 @@ from uavgym.plants import quadrotor_6dof as plant
 from uavgym.references import RampSinusoid
 from uavgym.rewards import TrackingReward
 from uavgym.scenarios.quadrotor_6dof import TrajectoryScenario, get_scenario
-from uavgym.validation import check_action
 
 OBS_POSITION = 1.0
 """Position-error scale of the observation (m)."""
@@ -235,12 +234,7 @@ class TrajectoryBatch:
         return reward, code, truncated, info
 
 
-def _row(batch_info: dict[str, np.ndarray], row: int = 0) -> dict[str, Any]:
-    """One copy's entries of a batch info dict, copied so later steps cannot change them."""
-    return {k: (v[row].item() if v.ndim == 1 else v[row].copy()) for k, v in batch_info.items()}
-
-
-class QuadrotorTrajectoryEnv(gym.Env):
+class QuadrotorTrajectoryEnv(BatchEnv):
     """Quadrotor 6-DOF trajectory tracking with rotor-thrust limits and lumped disturbances (paper 003).
 
     The plant is paper 003's Newton-Euler model (:mod:`uavgym.plants.quadrotor_6dof`): translational
@@ -309,7 +303,7 @@ class QuadrotorTrajectoryEnv(gym.Env):
     :param reward: reward weights (:class:`TrackingReward`); :data:`DEFAULT_REWARD` by default
     """
 
-    metadata = {"render_modes": []}
+    termination_reasons = TERMINATION_REASONS
 
     def __init__(
         self,
@@ -318,8 +312,7 @@ class QuadrotorTrajectoryEnv(gym.Env):
         reward: TrackingReward | None = None,
         render_mode: str | None = None,
     ) -> None:
-        if render_mode is not None:
-            raise ValueError(f"render_mode {render_mode!r} is not supported (this env has no renderer)")
+        self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
         self.params = params if params is not None else plant.QuadrotorParams()
         if not isinstance(self.params, plant.QuadrotorParams):
@@ -329,12 +322,6 @@ class QuadrotorTrajectoryEnv(gym.Env):
         self.batch = TrajectoryBatch(self.scenario, self.params, 1, reward or DEFAULT_REWARD)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
-        self.measurement: Measurement | None = None
-
-    @property
-    def control_spec(self) -> ControlSpec:
-        """Sample time, thrust limits and the nominal model, for building controllers."""
-        return self.batch.spec
 
     def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
         """Paper 003's metrics of one recorded episode (:func:`uavgym.rollout.rollout`), in SI units.
@@ -365,30 +352,6 @@ class QuadrotorTrajectoryEnv(gym.Env):
         out["saturation_pct"] = 100.0 * sat.fraction
         out["diverged"] = float(trajectory["termination"] is not None)
         return {k: float(v) for k, v in out.items()}
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        self.batch.reset([self.np_random], [0])
-        self.measurement = self.batch.measurement()
-        info = _row(self.batch.truth())
-        return self.batch.observation(self.measurement)[0], info
-
-    def step(self, action):
-        if self.measurement is None:
-            raise RuntimeError("call reset() before step()")
-        a = check_action(action, self.action_space.shape)
-        thrust = self.batch.spec.denormalize(a)[None, :]
-        previous_obs = self.batch.observation(self.measurement)[0]
-        reward, code, truncated, info = self.batch.step(thrust)
-        info = _row(info)
-        terminated = bool(code[0] > 0)
-        if terminated:
-            info["termination"] = TERMINATION_REASONS[int(code[0])]
-        self.measurement = self.batch.measurement()
-        obs = self.batch.observation(self.measurement)[0]
-        if not np.all(np.isfinite(obs)):
-            obs = previous_obs
-        return obs, float(reward[0]), terminated, bool(truncated[0]), info
 
 
 def position_overshoot(t: np.ndarray, e: np.ndarray, band: float = CONVERGENCE_BAND) -> float:

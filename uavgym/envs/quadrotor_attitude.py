@@ -5,19 +5,18 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Sequence
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
+from uavgym.envs.base import BatchEnv
 from uavgym.effects.disturbances import SinusoidalDisturbanceState
 from uavgym.effects.saturation import saturate, saturated
 from uavgym.integrators import integrate_zoh, substeps_for
 from uavgym.plants import quadrotor_attitude as plant
 from uavgym.rewards import TrackingReward
 from uavgym.scenarios.quadrotor_attitude import AttitudeScenario, get_scenario
-from uavgym.validation import check_action
 
 OBS_ANGLE = 0.5
 """Attitude scale of the observation (rad)."""
@@ -373,27 +372,12 @@ def _kernel_supports(disturbance: Any, reward: TrackingReward) -> bool:
     )
 
 
-def _checked_action(action: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """:func:`uavgym.validation.check_action` with a fast path for the usual action (a float array of the
-    right shape inside [-1, 1]: the same float64 result); anything else goes through check_action."""
-    if type(action) is np.ndarray and action.shape == shape and action.dtype.kind == "f":
-        a = action.astype(np.float64)
-        if (np.abs(a) <= 1.0 + 1e-6).all():  # False for NaN and inf, which check_action rejects
-            return np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip(a, -1, 1)
-    return check_action(action, shape)
-
-
 def _mean_over_channels(a: np.ndarray) -> np.ndarray:
     """``np.mean(a, axis=1)`` (the same sum and division, without np.mean's Python-level overhead)."""
     return a.sum(axis=1) / a.shape[1]
 
 
-def _row(batch_info: dict[str, np.ndarray], row: int = 0) -> dict[str, Any]:
-    """One copy's entries of a batch info dict, copied so later steps cannot change them."""
-    return {k: (v[row].item() if v.ndim == 1 else v[row].copy()) for k, v in batch_info.items()}
-
-
-class QuadrotorAttitudeEnv(gym.Env):
+class QuadrotorAttitudeEnv(BatchEnv):
     """Quadrotor attitude tracking with input torque saturation and torque disturbances (paper 000).
 
     The plant is ``Theta_dot = W(Theta) omega``, ``J omega_dot = -omega x J omega + sat(tau) + d``
@@ -457,8 +441,8 @@ class QuadrotorAttitudeEnv(gym.Env):
     :param reward: reward weights (:class:`TrackingReward`); :data:`DEFAULT_REWARD` if None
     """
 
-    metadata = {"render_modes": []}
     default_reward = DEFAULT_REWARD
+    termination_reasons = TERMINATION_REASONS
 
     def __init__(
         self,
@@ -467,8 +451,7 @@ class QuadrotorAttitudeEnv(gym.Env):
         reward: TrackingReward | None = None,
         render_mode: str | None = None,
     ) -> None:
-        if render_mode is not None:
-            raise ValueError(f"render_mode {render_mode!r} is not supported (this env has no renderer)")
+        self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
         self.params = params if params is not None else plant.AttitudeParams()
         if not isinstance(self.params, plant.AttitudeParams):
@@ -476,12 +459,6 @@ class QuadrotorAttitudeEnv(gym.Env):
         self.batch = AttitudeBatch(self.scenario, self.params, 1, reward or self.default_reward)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
-        self.measurement: Measurement | None = None
-
-    @property
-    def control_spec(self) -> ControlSpec:
-        """Sample time, torque limits and the nominal model, for building controllers."""
-        return self.batch.spec
 
     def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
         """Paper 000's metrics of one recorded episode (:func:`uavgym.rollout.rollout`), in SI units.
@@ -516,27 +493,3 @@ class QuadrotorAttitudeEnv(gym.Env):
             out["dist_est_rms_Nm"] = float(np.linalg.norm(err))
         out["diverged"] = float(trajectory["termination"] is not None)
         return out
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        self.batch.reset([self.np_random], [0])
-        self.measurement = self.batch.measurement()
-        info = _row(self.batch.truth())
-        return self.batch.observation(self.measurement)[0], info
-
-    def step(self, action):
-        if self.measurement is None:
-            raise RuntimeError("call reset() before step()")
-        a = _checked_action(action, self.action_space.shape)
-        torque = self.batch.spec.denormalize(a)[None, :]
-        previous = self.measurement
-        reward, code, truncated, info = self.batch.step(torque)
-        info = _row(info)
-        terminated = bool(code[0] > 0)
-        if terminated:
-            info["termination"] = TERMINATION_REASONS[int(code[0])]
-        self.measurement = self.batch.measurement()
-        obs = self.batch.current_observation(self.measurement)[0]
-        if not np.isfinite(obs).all():
-            obs = self.batch.observation(previous)[0]  # the last finite observation
-        return obs, float(reward[0]), terminated, bool(truncated[0]), info

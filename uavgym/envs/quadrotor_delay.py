@@ -4,21 +4,19 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from uavgym import metrics
 from uavgym.control import ControlSpec, Measurement
+from uavgym.envs.base import BatchEnv
 from uavgym.effects.delay import TimeDelayState
 from uavgym.effects.disturbances import FilteredWhiteNoiseState, StepDisturbanceState
 from uavgym.effects.saturation import saturate, saturated
-from uavgym.envs.quadrotor_attitude import _row
 from uavgym.integrators import integrate_zoh, substeps_for
 from uavgym.plants import quadrotor_delay as plant
 from uavgym.rewards import TrackingReward
 from uavgym.scenarios.quadrotor_delay import DelayScenario, get_scenario
-from uavgym.validation import check_action
 
 OBS_ERROR = 0.05
 """Tracking-error scale of the observation (rad, or m for the height)."""
@@ -247,7 +245,7 @@ class DelayBatch:
         return reward, code, truncated, info
 
 
-class QuadrotorDelayEnv(gym.Env):
+class QuadrotorDelayEnv(BatchEnv):
     """Quadrotor attitude and height (or one axis of it) with input and measurement delays (paper 002).
 
     Plants (:mod:`uavgym.plants.quadrotor_delay`): the rotational model (32) with the gyroscopic term
@@ -312,24 +310,17 @@ class QuadrotorDelayEnv(gym.Env):
     :param reward: reward weights (:class:`TrackingReward`)
     """
 
-    metadata = {"render_modes": []}
+    termination_reasons = TERMINATION_REASONS
 
     def __init__(self, scenario: str | DelayScenario = "paper-hover", reward: TrackingReward | None = None,
                  render_mode: str | None = None) -> None:
-        if render_mode is not None:
-            raise ValueError(f"render_mode {render_mode!r} is not supported (this env has no renderer)")
+        self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
         self.params = self.scenario.plant
         self.batch = DelayBatch(self.scenario, 1, reward or DEFAULT_REWARD)
         m = self.scenario.channels
         self.action_space = spaces.Box(-1.0, 1.0, shape=(m,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.batch.observation_size,), dtype=np.float32)
-        self.measurement: Measurement | None = None
-
-    @property
-    def control_spec(self) -> ControlSpec:
-        """Sample time, input limits and the told model (:class:`DelayModel`), for building controllers."""
-        return self.batch.spec
 
     def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
         """Metrics of one recorded episode (:func:`uavgym.rollout.rollout`), SI units.
@@ -351,26 +342,3 @@ class QuadrotorDelayEnv(gym.Env):
         out["saturation_pct"] = 100.0 * metrics.saturation_occurrence(trajectory["saturated"]).fraction
         out["diverged"] = float(trajectory["termination"] is not None)
         return out
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        self.batch.reset([self.np_random], [0])
-        self.measurement = self.batch.measurement()
-        return self.batch.observation(self.measurement)[0], _row(self.batch.truth())
-
-    def step(self, action):
-        if self.measurement is None:
-            raise RuntimeError("call reset() before step()")
-        a = check_action(action, self.action_space.shape)
-        command = self.batch.spec.denormalize(a)[None, :]
-        previous_obs = self.batch.observation(self.measurement)[0]
-        reward, code, truncated, info = self.batch.step(command)
-        info = _row(info)
-        terminated = bool(code[0] > 0)
-        if terminated:
-            info["termination"] = TERMINATION_REASONS[int(code[0])]
-        self.measurement = self.batch.measurement()
-        obs = self.batch.observation(self.measurement)[0]
-        if not np.all(np.isfinite(obs)):
-            obs = previous_obs
-        return obs, float(reward[0]), terminated, bool(truncated[0]), info

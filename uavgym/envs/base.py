@@ -1,0 +1,74 @@
+"""What every uavgym env shares: a ``gymnasium.Env`` over its plant's batch of one copy.
+
+Each plant module has a batch class (N copies, batch-first; see
+:class:`uavgym.envs.quadrotor_attitude.AttitudeBatch` for the interface) and an env that is a
+:class:`BatchEnv` over that batch built for N = 1; :class:`uavgym.vector.base.PlantVectorEnv` is the same
+over N copies.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import gymnasium as gym
+import numpy as np
+
+from uavgym.control import ControlSpec, Measurement
+from uavgym.validation import check_action
+
+
+def batch_row(batch_info: Mapping[str, np.ndarray], row: int = 0) -> dict[str, Any]:
+    """One copy's entries of a batch info dict, copied so later steps cannot change them."""
+    return {k: (v[row].item() if v.ndim == 1 else v[row].copy()) for k, v in batch_info.items()}
+
+
+class BatchEnv(gym.Env):
+    """``reset``/``step`` of a single env over ``self.batch`` (one copy), set up by the plant's ``__init__``.
+
+    A subclass sets ``self.batch``, ``self.scenario``, ``self.params``, the two spaces and the class
+    attribute ``termination_reasons`` (code -> text for ``info["termination"]``). Actions are checked
+    (:func:`uavgym.validation.check_action`) and mapped onto the physical input range by the control
+    spec; a step that leaves the state non-finite returns the last finite observation.
+    """
+
+    metadata = {"render_modes": []}
+    termination_reasons: Mapping[int, str]
+    batch: Any
+    measurement: Measurement | None = None
+
+    @staticmethod
+    def _check_render_mode(render_mode: str | None) -> None:
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r} is not supported (this env has no renderer)")
+
+    @property
+    def control_spec(self) -> ControlSpec:
+        """Sample time, input limits and the nominal model, for building controllers."""
+        return self.batch.spec
+
+    def _observe(self, m: Measurement) -> np.ndarray:
+        current = getattr(self.batch, "current_observation", None)
+        return (current(m) if current is not None else self.batch.observation(m))[0]
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self.batch.reset([self.np_random], [0])
+        self.measurement = self.batch.measurement()
+        return self.batch.observation(self.measurement)[0], batch_row(self.batch.truth())
+
+    def step(self, action):
+        if self.measurement is None:
+            raise RuntimeError("call reset() before step()")
+        a = check_action(action, self.action_space.shape)
+        command = self.batch.spec.denormalize(a)[None, :]
+        previous = self.measurement
+        reward, code, truncated, info = self.batch.step(command)
+        info = batch_row(info)
+        terminated = bool(code[0] > 0)
+        if terminated:
+            info["termination"] = self.termination_reasons[int(code[0])]
+        self.measurement = self.batch.measurement()
+        obs = self._observe(self.measurement)
+        if not np.isfinite(obs).all():
+            obs = self.batch.observation(previous)[0]  # the last finite observation
+        return obs, float(reward[0]), terminated, bool(truncated[0]), info
