@@ -56,11 +56,8 @@ where the paper's wording gives nothing to check against.
 
 from __future__ import annotations
 
-import json
 import math
 import os
-import sys
-import time
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Sequence
 
@@ -70,6 +67,10 @@ import numpy as np
 import uavgym  # noqa: F401  (registers the env ids)
 from baselines import make_controller
 from baselines.quadrotor_attitude import BacksteppingGains, FiniteTimeBackstepping, PrintedLawBackstepping
+from baselines.reproduction.report import (
+    FigureWriter, Table, claim, claims_table, jsonable, lower, markdown_section, regenerate_intro, run_paper,
+    seconds, text_section, tie,
+)
 from uavgym import metrics
 from uavgym.rollout import rollout
 from uavgym.scenarios.quadrotor_attitude import AttitudeScenario, get_scenario
@@ -222,30 +223,14 @@ class Results:
     step_runs: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
-def _claim(claim: str, paper: str, ours: str, verdict: bool | None) -> dict[str, Any]:
-    return {"claim": claim, "paper": paper, "ours": ours, "pass": verdict}
-
-
-def _tie(a: float, b: float) -> bool:
-    """True when a and b agree within :data:`TIE_REL` of the larger magnitude (both 0 is a tie)."""
-    if math.isinf(a) or math.isinf(b):
-        return a == b
-    return abs(a - b) <= TIE_REL * max(abs(a), abs(b))
-
-
-def _lower(a: float, b: float) -> bool:
-    """a < b by more than a tie."""
-    return a < b and not _tie(a, b)
-
-
 def _increasing(values: Sequence[float]) -> bool:
-    """Each value higher than the one before, by more than a tie."""
-    return all(_lower(a, b) for a, b in zip(values, values[1:]))
+    """Each value higher than the one before, by more than a tie (:data:`TIE_REL`)."""
+    return all(lower(a, b, TIE_REL) for a, b in zip(values, values[1:]))
 
 
 def _pair(a: str, b: str, x: float, y: float, unit: str) -> str:
     """``"a vs b unit"``, flagged when the two numbers tie."""
-    return f"{a} vs {b} {unit}".rstrip() + (f" (tie within {100 * TIE_REL:g} %)" if _tie(x, y) else "")
+    return f"{a} vs {b} {unit}".rstrip() + (f" (tie within {100 * TIE_REL:g} %)" if tie(x, y, TIE_REL) else "")
 
 
 def compute() -> Results:
@@ -296,23 +281,23 @@ def compute() -> Results:
 
     p, lit = main["paper"], main["literature"]
     main_claims = [
-        _claim("proposed settles faster than literature (3 axes)", "~0.8 s vs ~1.2 s",
-               _pair(_s(p["settling_time_s"]), _s(lit["settling_time_s"]), p["settling_time_s"],
+        claim("proposed settles faster than literature (3 axes)", "~0.8 s vs ~1.2 s",
+               _pair(seconds(p["settling_time_s"]), seconds(lit["settling_time_s"]), p["settling_time_s"],
                      lit["settling_time_s"], "s"),
-               _lower(p["settling_time_s"], lit["settling_time_s"])),
-        _claim("proposed overshoots less than literature (roll)", "~4 % vs ~18 %",
+               lower(p["settling_time_s"], lit["settling_time_s"], TIE_REL)),
+        claim("proposed overshoots less than literature (roll)", "~4 % vs ~18 %",
                _pair(f"{p['overshoot_roll_pct']:.1f}", f"{lit['overshoot_roll_pct']:.1f}", p["overshoot_roll_pct"],
                      lit["overshoot_roll_pct"], "%"),
-               _lower(p["overshoot_roll_pct"], lit["overshoot_roll_pct"])),
-        _claim(f"proposed: saturation only in the initial transient (first {INITIAL_TRANSIENT:g} s)",
+               lower(p["overshoot_roll_pct"], lit["overshoot_roll_pct"], TIE_REL)),
+        claim(f"proposed: saturation only in the initial transient (first {INITIAL_TRANSIENT:g} s)",
                "only at initial transient", _saturation_summary(p), p["saturation_initial_transient_only"]),
-        _claim("literature: saturates multiple times (>= 2 intervals)", "multiple times during transient",
+        claim("literature: saturates multiple times (>= 2 intervals)", "multiple times during transient",
                _saturation_summary(lit), lit["saturation_intervals"] >= 2),
-        _claim("proposed has the lower steady-state RMS (roll)", "0.0052 vs 0.0068 rad",
+        claim("proposed has the lower steady-state RMS (roll)", "0.0052 vs 0.0068 rad",
                _pair(_rad(p["steady_state_rms_roll_rad"]), _rad(lit["steady_state_rms_roll_rad"]),
                      p["steady_state_rms_roll_rad"], lit["steady_state_rms_roll_rad"], "rad"),
-               _lower(p["steady_state_rms_roll_rad"], lit["steady_state_rms_roll_rad"])),
-        _claim("disturbance-estimation error converges to near zero", "near zero, rapidly",
+               lower(p["steady_state_rms_roll_rad"], lit["steady_state_rms_roll_rad"], TIE_REL)),
+        claim("disturbance-estimation error converges to near zero", "near zero, rapidly",
                "rel. RMS after {:g} s: {}".format(
                    ESTIMATION_FROM, ", ".join(f"{v:.1f} %" for v in p["disturbance_estimation_rms_rel_pct"])),
                None),
@@ -321,37 +306,37 @@ def compute() -> Results:
     settle = [sweep[m1]["settling_time_s"] for m1 in M1_VALUES]
     over = [sweep[m1]["overshoot_roll_pct"] for m1 in M1_VALUES]
     sweep_claims = [
-        _claim(f"m1 = {m1:g}: steady-state error < {PAPER_M1[m1]['steady_state_error_below_rad']:g} rad "
+        claim(f"m1 = {m1:g}: steady-state error < {PAPER_M1[m1]['steady_state_error_below_rad']:g} rad "
                "(max abs roll error after 5 s)",
                f"< {PAPER_M1[m1]['steady_state_error_below_rad']:g} rad",
                f"{_rad(sweep[m1]['steady_state_max_roll_rad'])} rad",
                sweep[m1]["steady_state_max_roll_rad"] < PAPER_M1[m1]["steady_state_error_below_rad"])
         for m1 in M1_VALUES
     ] + [
-        _claim("larger m1 -> faster settling (3 axes)", "~1.5 > ~0.7 > ~0.5 s",
-               ", ".join(_s(v) for v in settle) + " s", _increasing(settle[::-1])),
-        _claim("larger m1 -> more overshoot (roll)", "~2 < ~5 < ~8 %",
+        claim("larger m1 -> faster settling (3 axes)", "~1.5 > ~0.7 > ~0.5 s",
+               ", ".join(seconds(v) for v in settle) + " s", _increasing(settle[::-1])),
+        claim("larger m1 -> more overshoot (roll)", "~2 < ~5 < ~8 %",
                ", ".join(f"{v:.1f}" for v in over) + " %", _increasing(over)),
     ]
 
     sp, sl = step["paper"], step["literature"]
     step_claims = [
-        _claim(f"proposed: no noticeable overshoot (< {NO_OVERSHOOT_PCT:g} %, our threshold)", "none noticeable",
+        claim(f"proposed: no noticeable overshoot (< {NO_OVERSHOOT_PCT:g} %, our threshold)", "none noticeable",
                f"{sp['overshoot_roll_pct']:.1f} %", sp["overshoot_roll_pct"] < NO_OVERSHOOT_PCT),
-        _claim(f"baseline (literature): clear overshoot (> {CLEAR_OVERSHOOT_PCT:g} %, our threshold)", "clear",
+        claim(f"baseline (literature): clear overshoot (> {CLEAR_OVERSHOOT_PCT:g} %, our threshold)", "clear",
                f"{sl['overshoot_roll_pct']:.1f} %", sl["overshoot_roll_pct"] > CLEAR_OVERSHOOT_PCT),
-        _claim("proposed: errors within a smaller bound (max error after the step)", "smaller bound",
+        claim("proposed: errors within a smaller bound (max error after the step)", "smaller bound",
                _pair(_rad(sp["max_error_after_t0_rad"]), _rad(sl["max_error_after_t0_rad"]),
                      sp["max_error_after_t0_rad"], sl["max_error_after_t0_rad"], "rad"),
-               _lower(sp["max_error_after_t0_rad"], sl["max_error_after_t0_rad"])),
-        _claim("proposed: input less often at the saturation limit", "less often",
+               lower(sp["max_error_after_t0_rad"], sl["max_error_after_t0_rad"], TIE_REL)),
+        claim("proposed: input less often at the saturation limit", "less often",
                _pair(f"{sp['saturation_pct']:.2f}", f"{sl['saturation_pct']:.2f}", sp["saturation_pct"],
                      sl["saturation_pct"], "% of time"),
-               _lower(sp["saturation_pct"], sl["saturation_pct"])),
-        _claim("proposed: smoother input (total variation after the step, our measure)", "smoother",
+               lower(sp["saturation_pct"], sl["saturation_pct"], TIE_REL)),
+        claim("proposed: smoother input (total variation after the step, our measure)", "smoother",
                _pair(f"{sp['input_total_variation_Nm']:.2f}", f"{sl['input_total_variation_Nm']:.2f}",
                      sp["input_total_variation_Nm"], sl["input_total_variation_Nm"], "N m"),
-               _lower(sp["input_total_variation_Nm"], sl["input_total_variation_Nm"])),
+               lower(sp["input_total_variation_Nm"], sl["input_total_variation_Nm"], TIE_REL)),
     ]
     printed = measure(_simulate(MAIN_SCENARIO, "printed"), main_sc, tau_bar)
     return Results(setup, main, sweep, step, {"simulation": main_claims, "m1_sweep": sweep_claims,
@@ -361,11 +346,6 @@ def compute() -> Results:
 
 # ----------------------------------------------------------------------------------------------------------
 # formatting
-
-
-def _s(x: float) -> str:
-    """A time in s (settling), 2 decimals; ``inf`` if it never settled."""
-    return "inf" if math.isinf(x) else f"{x:.2f}"
 
 
 def _rad(x: float) -> str:
@@ -400,47 +380,6 @@ def _rate_note(setup: dict[str, Any], scenario: str) -> str:
             "Theorem 1's condition holds).")
 
 
-def _verdict(v: bool | None) -> str:
-    return "n/a" if v is None else ("PASS" if v else "FAIL")
-
-
-@dataclass
-class Table:
-    """A titled table of strings, rendered as fixed-width text or as Markdown."""
-
-    title: str
-    headers: list[str]
-    rows: list[list[str]]
-    notes: list[str] = field(default_factory=list)
-
-    def text(self) -> str:
-        widths = [max(len(r[i]) for r in [self.headers] + self.rows) for i in range(len(self.headers))]
-
-        def line(cells: Sequence[str]) -> str:
-            return "  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip()
-
-        rule = "  ".join("-" * w for w in widths)
-        out = [self.title, "=" * len(self.title), line(self.headers), rule] + [line(r) for r in self.rows]
-        out += [f"  {n}" for n in self.notes]
-        return "\n".join(out)
-
-    def markdown(self) -> str:
-        def cell(c: str) -> str:
-            return c.replace("|", "\\|")
-
-        out = [f"### {self.title}", "", "| " + " | ".join(cell(h) for h in self.headers) + " |",
-               "|" + "|".join("---" for _ in self.headers) + "|"]
-        out += ["| " + " | ".join(cell(c) for c in r) + " |" for r in self.rows]
-        if self.notes:
-            out += [""] + [f"- {n}" for n in self.notes]
-        return "\n".join(out)
-
-
-def _claims_table(title: str, claims: list[dict[str, Any]]) -> Table:
-    return Table(title, ["Claim", "Paper", "Ours", "Verdict"],
-                 [[c["claim"], c["paper"], c["ours"], _verdict(c["pass"])] for c in claims])
-
-
 def tables(res: Results) -> list[Table]:
     """The reproduction's tables, in print order."""
     m = res.main
@@ -460,8 +399,8 @@ def tables(res: Results) -> list[Table]:
         return rows
 
     sim_rows: list[list[str]] = []
-    sim_rows += rows_for("Settling time, 3 axes (s)", "settling_time_s", _s, ps["settling_time_s"], 2)
-    sim_rows += rows_for("Settling time, roll only (s)", "settling_time_roll_s", _s, ps["settling_time_s"], 2)
+    sim_rows += rows_for("Settling time, 3 axes (s)", "settling_time_s", seconds, ps["settling_time_s"], 2)
+    sim_rows += rows_for("Settling time, roll only (s)", "settling_time_roll_s", seconds, ps["settling_time_s"], 2)
     sim_rows += rows_for("Max. roll overshoot (%)", "overshoot_roll_pct", lambda v: f"{v:.1f}",
                          ps["overshoot_roll_pct"], 1)
     sim_rows += rows_for("Saturation occurrence", "saturation_intervals",
@@ -513,7 +452,7 @@ def tables(res: Results) -> list[Table]:
         bound = pv.get("steady_state_error_below_rad")
         sweep_rows.append([
             f"{m1:g}" + (" (paper's gain)" if m1 == setup["m1_default"] else ""),
-            f"~{pv['settling_time_s']:g}", _s(ours["settling_time_s"]),
+            f"~{pv['settling_time_s']:g}", seconds(ours["settling_time_s"]),
             _diff(ours["settling_time_s"], pv["settling_time_s"], 2),
             f"~{pv['overshoot_pct']:g}", f"{ours['overshoot_roll_pct']:.1f}",
             _diff(ours["overshoot_roll_pct"], pv["overshoot_pct"], 1),
@@ -533,7 +472,7 @@ def tables(res: Results) -> list[Table]:
     step_rows = []
     for name in CONTROLLERS:
         s = res.step[name]
-        step_rows.append([LABELS[name], _s(s["settling_time_s"]), _s(s["settling_time_roll_s"]),
+        step_rows.append([LABELS[name], seconds(s["settling_time_s"]), seconds(s["settling_time_roll_s"]),
                           f"{s['overshoot_roll_pct']:.1f}", _rad(s["max_error_after_t0_rad"]),
                           f"{s['saturation_pct']:.2f}", str(s["saturation_intervals"]),
                           f"{s['peak_torque_ratio']:.2f}", f"{s['input_total_variation_Nm']:.2f}",
@@ -551,7 +490,7 @@ def tables(res: Results) -> list[Table]:
     reading = Table(
         f"Paper 000, reading of the control laws: scenario '{MAIN_SCENARIO}'",
         ["Control laws", "Settling 3 axes (s)", "Overshoot (%)", "SS RMS roll (rad)", "Paper SS RMS (rad)"],
-        [[label, _s(r["settling_time_s"]), f"{r['overshoot_roll_pct']:.1f}", _rad(r["steady_state_rms_roll_rad"]),
+        [[label, seconds(r["settling_time_s"]), f"{r['overshoot_roll_pct']:.1f}", _rad(r["steady_state_rms_roll_rad"]),
           _rad(ps["steady_state_rms_roll_rad"]["paper"])]
          for label, r in (("ours (d_i linear gains, as the paper's Lyapunov bound needs)", m["paper"]),
                           ("as printed (m1 on z1, unit gain on gamma1; m2 and unit gain on gamma2)", res.printed))],
@@ -559,9 +498,9 @@ def tables(res: Results) -> list[Table]:
                "only alpha_d and tau differ (baselines.quadrotor_attitude.PrintedLawBackstepping)."],
     )
     return [
-        sim, do, reading, _claims_table("Paper 000, simulation claims", res.claims["simulation"]),
-        sweep, _claims_table("Paper 000, m1 sweep claims", res.claims["m1_sweep"]),
-        step, _claims_table("Paper 000, platform-test claims (on our step scenario)", res.claims["platform_step"]),
+        sim, do, reading, claims_table("Paper 000, simulation claims", res.claims["simulation"]),
+        sweep, claims_table("Paper 000, m1 sweep claims", res.claims["m1_sweep"]),
+        step, claims_table("Paper 000, platform-test claims (on our step scenario)", res.claims["platform_step"]),
     ]
 
 
@@ -581,36 +520,16 @@ def _setup_lines(res: Results) -> list[str]:
 
 def text_report(res: Results) -> str:
     """The whole plain-text report (what goes to stdout)."""
-    head = f"Paper 000: {TITLE}"
-    parts = [head, "-" * len(head)] + _setup_lines(res)
-    for table in tables(res):
-        parts += ["", table.text()]
-    return "\n".join(parts)
+    return text_section(f"Paper 000: {TITLE}", _setup_lines(res), tables(res))
 
 
 def markdown_report(res: Results) -> str:
     """The Markdown section that docs/REPRODUCTION.md includes."""
-    out = [
-        f"## Paper 000: {TITLE}",
-        "",
-        "Regenerate this section (and the numbers and figures) with:",
-        "",
-        "```",
-        "uavgym reproduce 000 --markdown FILE [--json FILE] [--plot DIR]",
-        "```",
-        "",
-        "(or `python -m uavgym.cli reproduce 000 ...`). Every number under \"Ours\" comes from that run.",
-        "",
-    ]
-    out += [f"- {line}" for line in _setup_lines(res)]
-    out += [
-        "- Metric definitions are ours (module docstring of `baselines/reproduction/paper000.py`); the paper "
+    bullets = _setup_lines(res) + [
+        "Metric definitions are ours (module docstring of `baselines/reproduction/paper000.py`); the paper "
         "gives only the settling band.",
     ]
-    for table in tables(res):
-        out += ["", table.markdown()]
-    out += ["", DISCUSSION.strip()]
-    return "\n".join(out) + "\n"
+    return markdown_section(f"Paper 000: {TITLE}", regenerate_intro(PAPER), bullets, tables(res), DISCUSSION)
 
 
 DISCUSSION = """
@@ -650,31 +569,9 @@ DISCUSSION = """
 """
 
 
-def _jsonable(x: Any) -> Any:
-    """Plain JSON values: numpy scalars/arrays to floats/lists, inf to ``"inf"``, nan to null."""
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        v = float(x)
-        if math.isnan(v):
-            return None
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return v
-    return x
-
-
 def json_report(res: Results) -> dict[str, Any]:
     """All numbers, the paper's values beside them, and the claims (conventions in the module docstring)."""
-    return _jsonable({
+    return jsonable({
         "paper": PAPER,
         "title": TITLE,
         "conventions": "SI units as in key names; settling time that never settled = \"inf\"; absent = null",
@@ -693,6 +590,29 @@ def json_report(res: Results) -> dict[str, Any]:
 # plots
 
 
+def _whole_and_first(plt: Any, draw: Callable[[Any, int, float | None], None], ylabel: Callable[[int], str],
+                     title: str, legend_extra: Callable[[Any], None] | None = None, tmax: float = 3.0) -> Any:
+    """A 3 x 2 figure, one row per axis: the whole run on the left, the first ``tmax`` s on the right.
+
+    ``draw(panel, axis, limit)`` fills one panel (``limit`` None = the whole run); ``legend_extra(panel)``
+    may add legend-only entries to the top-left panel before its legend is drawn.
+    """
+    fig, ax = plt.subplots(3, 2, figsize=(11, 7), sharex="col", gridspec_kw={"width_ratios": [2, 1]})
+    for i in range(3):
+        for col, limit in enumerate((None, tmax)):
+            draw(ax[i, col], i, limit)
+            ax[i, col].grid(alpha=0.3)
+        ax[i, 0].set_ylabel(ylabel(i))
+    if legend_extra is not None:
+        legend_extra(ax[0, 0])
+    ax[0, 0].legend(loc="upper right")
+    ax[0, 0].set_title(title)
+    ax[0, 1].set_title(f"first {tmax:g} s")
+    ax[-1, 0].set_xlabel("time (s)")
+    ax[-1, 1].set_xlabel("time (s)")
+    return fig
+
+
 def plot(res: Results, plot_dir: str | os.PathLike[str]) -> list[str]:
     """Write the PNGs into ``plot_dir`` and return their paths (matplotlib imported here, Agg backend).
 
@@ -701,24 +621,12 @@ def plot(res: Results, plot_dir: str | os.PathLike[str]) -> list[str]:
     vs literature on ``paper``; ``step_roll.png``: the three controllers on ``paper-step``;
     ``m1_sweep.png``: roll error of the m1 sweep. Angles in rad, torques in N m.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    os.makedirs(plot_dir, exist_ok=True)
+    figures = FigureWriter(plot_dir, dpi=110)
+    plt, save = figures.plt, figures.save
     tau_bar = res.setup["torque_limit_Nm"]
     band = res.setup["settling_band_rad"]
     axes_names = ("roll phi", "pitch theta", "yaw psi")
     colors = {"paper": "tab:blue", "literature": "tab:red", "pid": "tab:green"}
-    written: list[str] = []
-
-    def save(fig: Any, name: str) -> None:
-        path = os.path.join(os.fspath(plot_dir), name)
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
 
     runs = res.runs
     pair = OBSERVER_BASED
@@ -735,44 +643,29 @@ def plot(res: Results, plot_dir: str | os.PathLike[str]) -> list[str]:
     ax[-1].set_xlabel("time (s)")
     save(fig, "paper_attitude.png")
 
-    fig, ax = plt.subplots(3, 2, figsize=(11, 7), sharex="col", gridspec_kw={"width_ratios": [2, 1]})
-    for i in range(3):
-        for col, tmax in enumerate((None, 3.0)):
-            a = ax[i, col]
-            for name in pair:
-                t, e = runs[name]["time"], runs[name]["tracking_error"][:, i]
-                keep = slice(None) if tmax is None else t <= tmax
-                a.plot(t[keep], e[keep], color=colors[name], lw=1.0, label=LABELS[name])
-            a.axhspan(-band, band, color="0.85", zorder=0, label=f"+-{band:g} rad band")
-            a.grid(alpha=0.3)
-        ax[i, 0].set_ylabel(f"{axes_names[i]} error (rad)")
-    ax[0, 0].legend(loc="upper right")
-    ax[0, 0].set_title("tracking error, whole run")
-    ax[0, 1].set_title("first 3 s")
-    ax[-1, 0].set_xlabel("time (s)")
-    ax[-1, 1].set_xlabel("time (s)")
-    save(fig, "paper_tracking_error.png")
+    def error_panel(a: Any, i: int, tmax: float | None) -> None:
+        for name in pair:
+            t, e = runs[name]["time"], runs[name]["tracking_error"][:, i]
+            keep = slice(None) if tmax is None else t <= tmax
+            a.plot(t[keep], e[keep], color=colors[name], lw=1.0, label=LABELS[name])
+        a.axhspan(-band, band, color="0.85", zorder=0, label=f"+-{band:g} rad band")
 
-    fig, ax = plt.subplots(3, 2, figsize=(11, 7), sharex="col", gridspec_kw={"width_ratios": [2, 1]})
-    for i in range(3):
-        for col, tmax in enumerate((None, 3.0)):
-            a = ax[i, col]
-            for name in pair:
-                t = runs[name]["time"][:-1]
-                u = runs[name]["commanded_input"][:, i]
-                keep = slice(None) if tmax is None else t <= tmax
-                a.step(t[keep], u[keep], where="post", color=colors[name], lw=1.0, label=LABELS[name])
-            for s in (-tau_bar, tau_bar):
-                a.axhline(s, color="k", ls=":", lw=1.0)
-            a.grid(alpha=0.3)
-        ax[i, 0].set_ylabel(f"tau_{'xyz'[i]} (N m)")
-    ax[0, 0].plot([], [], "k:", label=f"+-tau_bar = {tau_bar:g} N m")
-    ax[0, 0].legend(loc="upper right")
-    ax[0, 0].set_title("commanded torque (before saturation), whole run")
-    ax[0, 1].set_title("first 3 s")
-    ax[-1, 0].set_xlabel("time (s)")
-    ax[-1, 1].set_xlabel("time (s)")
-    save(fig, "paper_torque.png")
+    save(_whole_and_first(plt, error_panel, lambda i: f"{axes_names[i]} error (rad)", "tracking error, whole run"),
+         "paper_tracking_error.png")
+
+    def torque_panel(a: Any, i: int, tmax: float | None) -> None:
+        for name in pair:
+            t = runs[name]["time"][:-1]
+            u = runs[name]["commanded_input"][:, i]
+            keep = slice(None) if tmax is None else t <= tmax
+            a.step(t[keep], u[keep], where="post", color=colors[name], lw=1.0, label=LABELS[name])
+        for s in (-tau_bar, tau_bar):
+            a.axhline(s, color="k", ls=":", lw=1.0)
+
+    save(_whole_and_first(plt, torque_panel, lambda i: f"tau_{'xyz'[i]} (N m)",
+                          "commanded torque (before saturation), whole run",
+                          legend_extra=lambda a: a.plot([], [], "k:", label=f"+-tau_bar = {tau_bar:g} N m")),
+         "paper_torque.png")
 
     fig, ax = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
     for i in range(3):
@@ -825,7 +718,7 @@ def plot(res: Results, plot_dir: str | os.PathLike[str]) -> list[str]:
     ax.legend()
     ax.grid(alpha=0.3)
     save(fig, "m1_sweep.png")
-    return written
+    return figures.written
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -838,28 +731,11 @@ def run(json_path: str | os.PathLike[str] | None = None, plot_dir: str | os.Path
 
     Claims that fail are findings, not errors: the exit code stays 0.
     """
-    start = time.perf_counter()
-    res = compute()
-    print(text_report(res))
-    written = []
-    if json_path is not None:
-        with open(json_path, "w", encoding="utf-8") as fh:
-            json.dump(json_report(res), fh, indent=2)
-            fh.write("\n")
-        written.append(os.fspath(json_path))
-    if markdown_path is not None:
-        with open(markdown_path, "w", encoding="utf-8") as fh:
-            fh.write(markdown_report(res))
-        written.append(os.fspath(markdown_path))
-    if plot_dir is not None:
-        written += plot(res, plot_dir)
-    everything = ([(f"{MAIN_SCENARIO}/{k}", v) for k, v in res.main.items()]
-                  + [(f"{MAIN_SCENARIO}/m1={k:g}", v) for k, v in res.sweep.items()]
-                  + [(f"{STEP_SCENARIO}/{k}", v) for k, v in res.step.items()])
-    terminated = [f"{k}: {v['termination']}" for k, v in everything if v["termination"]]
-    if terminated:
-        print("\nWARNING: episodes ended early: " + "; ".join(terminated))
-    print(f"\n{len(written)} file(s) written" + (": " + ", ".join(written) if written else ""))
-    print(f"done in {time.perf_counter() - start:.1f} s")
-    sys.stdout.flush()
-    return 0
+    def terminated(res: Results) -> list[str]:
+        everything = ([(f"{MAIN_SCENARIO}/{k}", v) for k, v in res.main.items()]
+                      + [(f"{MAIN_SCENARIO}/m1={k:g}", v) for k, v in res.sweep.items()]
+                      + [(f"{STEP_SCENARIO}/{k}", v) for k, v in res.step.items()])
+        return [f"{k}: {v['termination']}" for k, v in everything if v["termination"]]
+
+    return run_paper(compute, text_report, json_report, markdown_report, plot, json_path=json_path,
+                     plot_dir=plot_dir, markdown_path=markdown_path, terminated=terminated)

@@ -36,18 +36,16 @@ env steps), so several seeds run as one batch.
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 import os
-import sys
-import time
 from typing import Any, Callable
 
 import numpy as np
 from gymnasium.utils import seeding
 
 from baselines.quadrotor_delay import DelayPID, OriginalUDE, PredictorUDE, SaturatedPD, reference_model_response
-from baselines.reproduction.paper000 import Table, _claims_table, _jsonable
+from baselines.reproduction.report import (
+    FigureWriter, Table, claim, claims_table, jsonable, lower, markdown_section, run_paper, text_section,
+)
 from uavgym import metrics
 from uavgym.effects.delay import TimeDelay
 from uavgym.envs.quadrotor_delay import DEFAULT_REWARD, DelayBatch
@@ -161,19 +159,6 @@ def siso(h: float, told: float | None = None, tf: float = 0.1, load: bool = True
 # the experiments
 
 
-def _claim(claim: str, paper: str, ours: str, verdict: bool | None) -> dict[str, Any]:
-    return {"claim": claim, "paper": paper, "ours": ours, "pass": verdict}
-
-
-def _better(a: float, b: float) -> bool:
-    """a < b by more than a tie."""
-    if math.isinf(a):
-        return False
-    if math.isinf(b):
-        return True
-    return a < b and abs(a - b) > TIE_REL * max(abs(a), abs(b))
-
-
 def _stab(v: bool) -> str:
     return "stable" if v else "not stable"
 
@@ -207,10 +192,10 @@ def compute() -> dict[str, Any]:
          for k, r in runs.items()}
     res["a"], res["runs"]["a"] = a, runs
     res["claims"]["a"] = [
-        _claim("h = 70 ms: proposed stable", "stable", _stab(a["paper"]["stable"]), a["paper"]["stable"]),
-        _claim(f"proposed matches the reference model (max |y - y_m| < {match_band:g} rad before the load)",
+        claim("h = 70 ms: proposed stable", "stable", _stab(a["paper"]["stable"]), a["paper"]["stable"]),
+        claim(f"proposed matches the reference model (max |y - y_m| < {match_band:g} rad before the load)",
                "matches", f"{a['paper']['match_error_rad']:.4f} rad", a["paper"]["match_error_rad"] < match_band),
-        _claim("original UDE not stable", "unstable (Fig. 3, Fig. 11)",
+        claim("original UDE not stable", "unstable (Fig. 3, Fig. 11)",
                _stab(a["ude"]["stable"]) + (f", ended at {a['ude']['terminated_at_s']:.2f} s"
                                             if a["ude"]["terminated_at_s"] is not None else ""),
                not a["ude"]["stable"]),
@@ -236,15 +221,15 @@ def compute() -> dict[str, Any]:
     b = {k: step_metrics(r) for k, r in runs.items()}
     res["b"], res["runs"]["b"] = b, runs
     res["claims"]["b"] = [
-        _claim("h = 100 ms: proposed outperforms PID (IAE over the run)", "proposed better (Fig. 4)",
+        claim("h = 100 ms: proposed outperforms PID (IAE over the run)", "proposed better (Fig. 4)",
                f"{b['paper']['iae_rad_s']:.4f} vs {b['pid']['iae_rad_s']:.4f} rad s",
-               _better(b["paper"]["iae_rad_s"], b["pid"]["iae_rad_s"])),
-        _claim("proposed settles faster after the step", "-",
+               lower(b["paper"]["iae_rad_s"], b["pid"]["iae_rad_s"], TIE_REL)),
+        claim("proposed settles faster after the step", "-",
                f"{b['paper']['settling_s']:.2f} vs {b['pid']['settling_s']:.2f} s",
-               _better(b["paper"]["settling_s"], b["pid"]["settling_s"])),
-        _claim("proposed rejects the load step with a smaller peak", "-",
+               lower(b["paper"]["settling_s"], b["pid"]["settling_s"], TIE_REL)),
+        claim("proposed rejects the load step with a smaller peak", "-",
                f"{b['paper']['load_peak_rad']:.4f} vs {b['pid']['load_peak_rad']:.4f} rad",
-               _better(b["paper"]["load_peak_rad"], b["pid"]["load_peak_rad"])),
+               lower(b["paper"]["load_peak_rad"], b["pid"]["load_peak_rad"], TIE_REL)),
     ]
 
     # (c) +50 % delay error: plant 150 ms, told 100 ms
@@ -263,10 +248,10 @@ def compute() -> dict[str, Any]:
              "iae_rad_s": iae(r)} for k, r in runs.items()}
     res["c"], res["runs"]["c"] = c, runs
     res["claims"]["c"] = [
-        _claim("+50 % delay error: PID unstable", "unstable (Fig. 5)",
+        claim("+50 % delay error: PID unstable", "unstable (Fig. 5)",
                _stab(c["pid"]["stable"]) + f", last {SETTLE_WINDOW:g} s max |e| {c['pid']['final_window_max_rad']:.4f} rad",
                not c["pid"]["stable"]),
-        _claim("+50 % delay error: proposed stable", "stable (Fig. 5)",
+        claim("+50 % delay error: proposed stable", "stable (Fig. 5)",
                _stab(c["paper"]["stable"]) + f", last {SETTLE_WINDOW:g} s max |e| {c['paper']['final_window_max_rad']:.4f} rad",
                c["paper"]["stable"]),
     ]
@@ -292,10 +277,10 @@ def compute() -> dict[str, Any]:
     track_rms = [d[f"{tf:g}"]["tracking_rms_rad"] for tf in TF_VALUES]
     spread = (max(track_rms) - min(track_rms)) / max(track_rms)
     res["claims"]["d"] = [
-        _claim("smaller T_f -> better wind rejection (RMS 2-6 s, mean of 3 seeds)", "the lower T_f, the better",
+        claim("smaller T_f -> better wind rejection (RMS 2-6 s, mean of 3 seeds)", "the lower T_f, the better",
                ", ".join(f"T_f={tf:g}: {v:.4f}" for tf, v in zip(TF_VALUES, wind_rms)) + " rad",
-               all(_better(x, y) for x, y in zip(wind_rms, wind_rms[1:]))),
-        _claim("T_f does not affect reference tracking (RMS 0.5-2 s within 5 %)", "unaffected",
+               all(lower(x, y, TIE_REL) for x, y in zip(wind_rms, wind_rms[1:]))),
+        claim("T_f does not affect reference tracking (RMS 0.5-2 s within 5 %)", "unaffected",
                f"spread {100 * spread:.2f} % ({min(track_rms):.4f}-{max(track_rms):.4f} rad)", spread < 0.05),
     ]
 
@@ -313,7 +298,7 @@ def compute() -> dict[str, Any]:
     res["e"], res["runs"]["e"] = e_res, runs_e
     all_stable = all(v["stable"] for v in e_res.values())
     res["claims"]["e"] = [
-        _claim("h = 200 ms, delay error -20 %..+20 %: proposed stays stable", "robust (Fig. 7)",
+        claim("h = 200 ms, delay error -20 %..+20 %: proposed stays stable", "robust (Fig. 7)",
                ", ".join(f"{k}: {'ok' if v['stable'] else 'NOT stable'}" for k, v in e_res.items()), all_stable),
     ]
 
@@ -331,14 +316,14 @@ def compute() -> dict[str, Any]:
     res["f"], res["runs"]["f"] = f, runs
     p, s = f["paper"], f["satpd"]
     res["claims"]["f"] = [
-        _claim("hover (h = 150 ms): proposed keeps roll and pitch closer to zero than the bounded PD",
+        claim("hover (h = 150 ms): proposed keeps roll and pitch closer to zero than the bounded PD",
                "proposed satisfactory, bounded PD poor (Fig. 8)",
                f"roll {p['rms_roll_deg']:.2f} vs {s['rms_roll_deg']:.2f}, pitch {p['rms_pitch_deg']:.2f} vs "
                f"{s['rms_pitch_deg']:.2f} deg RMS",
-               _better(p["rms_roll_deg"], s["rms_roll_deg"]) and _better(p["rms_pitch_deg"], s["rms_pitch_deg"])),
-        _claim("proposed tracks the square yaw reference better", "satisfactory vs very slow",
+               lower(p["rms_roll_deg"], s["rms_roll_deg"], TIE_REL) and lower(p["rms_pitch_deg"], s["rms_pitch_deg"], TIE_REL)),
+        claim("proposed tracks the square yaw reference better", "satisfactory vs very slow",
                f"yaw RMS error {p['rms_yaw_deg']:.2f} vs {s['rms_yaw_deg']:.2f} deg",
-               _better(p["rms_yaw_deg"], s["rms_yaw_deg"])),
+               lower(p["rms_yaw_deg"], s["rms_yaw_deg"], TIE_REL)),
     ]
 
     # delay margin by bisection over whole control periods
@@ -349,12 +334,12 @@ def compute() -> dict[str, Any]:
         margins[k] = _bisect(ok, 0, MARGIN_MAX_STEPS, base.control_period)
     res["margin"] = margins
     res["claims"]["margin"] = [
-        _claim("the predictor enlarges the delay margin of the UDE", "original UDE: drastically reduced margin",
+        claim("the predictor enlarges the delay margin of the UDE", "original UDE: drastically reduced margin",
                f"{_margin_text(margins['paper'])} vs {_margin_text(margins['ude'])}",
-               _better(-_margin_value(margins["paper"]), -_margin_value(margins["ude"]))),
-        _claim("proposed tolerates a larger plant delay than the PID (both told 100 ms)", "-",
+               lower(-_margin_value(margins["paper"]), -_margin_value(margins["ude"]), TIE_REL)),
+        claim("proposed tolerates a larger plant delay than the PID (both told 100 ms)", "-",
                f"{_margin_text(margins['paper'])} vs {_margin_text(margins['pid'])}",
-               _better(-_margin_value(margins["paper"]), -_margin_value(margins["pid"]))),
+               lower(-_margin_value(margins["paper"]), -_margin_value(margins["pid"]), TIE_REL)),
     ]
 
     # hover RMS of roll and pitch
@@ -373,7 +358,7 @@ def compute() -> dict[str, Any]:
     fl["gust_std_for_paper_rms_rad_s2"] = float(
         GUST_ACCELERATION[0] * np.mean([HOVER_RMS_PAPER_DEG["roll"] / fl["roll_deg"], HOVER_RMS_PAPER_DEG["pitch"] / fl["pitch_deg"]]))
     res["claims"]["hover"] = [
-        _claim("roll/pitch kept very close to zero in hover (flight scenario, RMS < 1 deg, our threshold)",
+        claim("roll/pitch kept very close to zero in hover (flight scenario, RMS < 1 deg, our threshold)",
                "0.6 / 0.7 deg RMS (real flight)", f"{fl['roll_deg']:.2f} / {fl['pitch_deg']:.2f} deg",
                fl["roll_deg"] < 1.0 and fl["pitch_deg"] < 1.0 and not fl["terminated"]),
     ]
@@ -421,44 +406,44 @@ def tables(res: dict[str, Any]) -> list[Table]:
     out = [
         Table("(a) Fig. 3: h = 70 ms, T_f = 0.1 s", ["controller", "stable", "max |y - y_m| (rad)", "IAE (rad s)"],
               [[LABELS[k], _yn(v["stable"]), f"{v['match_error_rad']:.4f}", f"{v['iae_rad_s']:.4f}"] for k, v in a.items()]),
-        _claims_table("(a) claims", res["claims"]["a"]),
+        claims_table("(a) claims", res["claims"]["a"]),
         Table("(b) Fig. 4: h = 100 ms", ["controller", "stable", "IAE", "IAE step", "IAE load", "overshoot %",
                                         "settling s", "load peak rad"],
               [[LABELS[k], _yn(v["stable"]), f"{v['iae_rad_s']:.4f}", f"{v['iae_tracking_rad_s']:.4f}",
                 f"{v['iae_load_rad_s']:.4f}", f"{v['overshoot_pct']:.1f}", f"{v['settling_s']:.2f}",
                 f"{v['load_peak_rad']:.4f}"] for k, v in b.items()]),
-        _claims_table("(b) claims", res["claims"]["b"]),
+        claims_table("(b) claims", res["claims"]["b"]),
         Table("(c) Fig. 5: plant h = 150 ms, controllers told 100 ms (+50 %), 20 s",
               ["controller", "stable (decaying)", "settled", "max |e| 16-18 s (rad)", "max |e| 18-20 s (rad)",
                "terminated at"],
               [[LABELS[k], _yn(v["stable"]), _yn(v["settled"]), f"{v['previous_window_max_rad']:.4f}",
                 f"{v['final_window_max_rad']:.4f}",
                 "-" if v["terminated_at_s"] is None else f"{v['terminated_at_s']:.2f} s"] for k, v in c.items()]),
-        _claims_table("(c) claims", res["claims"]["c"]),
+        claims_table("(c) claims", res["claims"]["c"]),
         Table("(d) Fig. 6: T_f sweep, wind 2-5 s, h = 100 ms, 3 seeds", ["T_f (s)", "settled by 8 s (all seeds)",
                                                                      "tracking RMS 0.5-2 s (rad)", "wind RMS 2-6 s (rad)"],
               [[k, _yn(v["stable_all"]), f"{v['tracking_rms_rad']:.5f}", f"{v['wind_rms_rad']:.5f}"] for k, v in d.items()]),
-        _claims_table("(d) claims", res["claims"]["d"]),
+        claims_table("(d) claims", res["claims"]["d"]),
         Table("(e) Fig. 7: plant delay around the told h = 200 ms (proposed)", ["delay error", "plant h (ms)", "stable",
                                                                                "overshoot %", "IAE (rad s)"],
               [[k, f"{1000 * v['plant_delay_s']:.0f}", _yn(v["stable"]), f"{v['overshoot_pct']:.1f}",
                 f"{v['iae_rad_s']:.4f}"] for k, v in e.items()]),
-        _claims_table("(e) claims", res["claims"]["e"]),
+        claims_table("(e) claims", res["claims"]["e"]),
         Table("(f) Fig. 8: MIMO hover, h = 150 ms, T_f = 0.1 s, omega_c = 5 rad/s, gusts (RMS over t >= 2 s)",
               ["controller", "roll deg", "pitch deg", "yaw deg", "z m", "terminated"],
               [[LABELS[k], f"{v['rms_roll_deg']:.3f}", f"{v['rms_pitch_deg']:.3f}", f"{v['rms_yaw_deg']:.3f}",
                 f"{v['rms_z_m']:.4f}", _yn(v["terminated"])] for k, v in f.items()]),
-        _claims_table("(f) claims", res["claims"]["f"]),
+        claims_table("(f) claims", res["claims"]["f"]),
         Table(f"Delay margin (ours): largest plant delay that stays bounded and settles (siso, no load; PID and "
               f"proposed told {1000 * MARGIN_TOLD_DELAY:.0f} ms; bisection over 10 ms periods)",
               ["controller", "delay margin", "evaluations"],
               [[LABELS[k], _margin_text(v), str(v["evaluations"])] for k, v in res["margin"].items()]),
-        _claims_table("Delay-margin claims", res["claims"]["margin"]),
+        claims_table("Delay-margin claims", res["claims"]["margin"]),
         Table("Hover RMS of roll and pitch (proposed; t >= 2 s)", ["scenario", "roll deg", "pitch deg", "paper"],
               [[k, f"{v['roll_deg']:.3f}", f"{v['pitch_deg']:.3f}",
                 "0.6 / 0.7 deg (real flight)" if k == "flight" else "(Fig. 8: no number)"]
                for k, v in res["hover_rms"].items()]),
-        _claims_table("Hover claim", res["claims"]["hover"]),
+        claims_table("Hover claim", res["claims"]["hover"]),
         Table("Note on the hover RMS", ["", ""], [[
             "gust std (ours)", f"{GUST_ACCELERATION[0]:g} rad/s^2"], [
             "gust std that would give the paper's flight RMS (linear scaling)",
@@ -483,42 +468,57 @@ def _setup_lines(res: dict[str, Any]) -> list[str]:
 
 
 def text_report(res: dict[str, Any]) -> str:
-    head = f"Paper 002: {TITLE}"
-    parts = [head, "-" * len(head)] + _setup_lines(res)
-    for t in tables(res):
-        parts += ["", t.text()]
-    return "\n".join(parts)
+    """The plain-text report (what goes to stdout)."""
+    return text_section(f"Paper 002: {TITLE}", _setup_lines(res), tables(res))
+
+
+DISCUSSION = """
+### Where ours differs from the paper, and why we think so
+
+- **(c) "PID unstable at +50 % delay error" fails.** Our PID is the rule of [37] with the gain
+  Kc = 0.12/(b h^2) that RECOVERED.md rebuilt from the garbled OCR formula. Discretised at Ts = 10 ms, this
+  PID still has some phase margin at +50 %: it goes unstable only at a larger delay error (around +60 %;
+  the PID row of the delay-margin table, told 100 ms, gives the exact limit), and RECOVERED.md's own check
+  of that gain already found it only marginal (slowly decaying) at +50 %. The paper's Fig. 5 presumably
+  came from a somewhat different gain or implementation; with the rebuilt gain the +50 % case is stable.
+- **Delay margin of the proposed controller vs the PID.** The predictor + UDE's tolerance of a delay
+  error depends on the reference-model bandwidth omega_c: a faster model leaves less phase to spare. The
+  paper does not print omega_c for its SISO runs; we use 5 rad/s (the MIMO value). A smaller omega_c
+  enlarges the proposed controller's margin, so whether it beats the PID's margin is our choice of
+  omega_c as much as a property of the method.
+- **Hover RMS.** The roll and pitch RMS in hover are set by the gust intensity, which the paper does not
+  give (ours: filtered white noise of 1 rad/s^2 std, our choice). The RMS scales about linearly with it;
+  the "Note on the hover RMS" table gives the intensity that would match the paper's 0.6 / 0.7 deg, about
+  five times weaker than ours. The paper's numbers come from a real flight, whose disturbances we cannot
+  know.
+- **(f) The bounded PD of [38] oscillates** in a sustained way in our MIMO hover (figure `002_f.png`)
+  instead of showing the paper's "very slow convergence": it has no delay compensation, and against the
+  150 ms input delay our implementation of it ends in a sustained oscillation rather than a slow approach.
+  The claim's direction (proposed much better than the bounded PD) holds either way.
+- **Quadrotor inertias.** The paper gives none for its MIMO simulation; `paper-hover` uses the OS4
+  quadrotor's (Bouabdallah & Siegwart, ICRA 2005), quoted from memory, so they are to be checked against
+  that paper before anyone cites them.
+- **Flight scenario period.** Table I's 25 ms input delay is not a whole number of the SISO runs' 10 ms
+  periods, so the `flight` scenario runs at the flight controller's own Ts = 2.5 ms (paper, Sec. IV-D:
+  400 Hz on board), where 25 ms is ten periods.
+"""
 
 
 def markdown_report(res: dict[str, Any]) -> str:
-    out = [f"## Paper 002: {TITLE}", "", "Regenerate with `uavgym reproduce 002 --markdown FILE [--json FILE] [--plot DIR]`.", ""]
-    out += [f"- {line}" for line in _setup_lines(res)]
-    for t in tables(res):
-        out += ["", t.markdown()]
-    return "\n".join(out) + "\n"
+    """The Markdown section that docs/REPRODUCTION.md includes."""
+    intro = ["Regenerate with `uavgym reproduce 002 --markdown FILE [--json FILE] [--plot DIR]`."]
+    return markdown_section(f"Paper 002: {TITLE}", intro, _setup_lines(res), tables(res), DISCUSSION)
 
 
 def json_report(res: dict[str, Any]) -> dict[str, Any]:
     body = {k: v for k, v in res.items() if k != "runs"}
-    return _jsonable({"paper": PAPER, "title": TITLE, **body})
+    return jsonable({"paper": PAPER, "title": TITLE, **body})
 
 
 def plot(res: dict[str, Any], plot_dir: str | os.PathLike[str]) -> list[str]:
     """PNGs of (a)-(f) (angles in rad, time in s); matplotlib imported here (Agg)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    os.makedirs(plot_dir, exist_ok=True)
-    written = []
-
-    def save(fig: Any, name: str) -> None:
-        path = os.path.join(os.fspath(plot_dir), name)
-        fig.tight_layout()
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        written.append(path)
+    figures = FigureWriter(plot_dir, dpi=100)
+    plt, save = figures.plt, figures.save
 
     for key, title in (("a", "(a) h = 70 ms"), ("b", "(b) h = 100 ms"), ("c", "(c) +50 % delay error")):
         fig, ax = plt.subplots(figsize=(8, 4))
@@ -554,28 +554,11 @@ def plot(res: dict[str, Any], plot_dir: str | os.PathLike[str]) -> list[str]:
     axes[0].legend()
     axes[-1].set_xlabel("time (s)")
     save(fig, "002_f.png")
-    return written
+    return figures.written
 
 
 def run(json_path: str | os.PathLike[str] | None = None, plot_dir: str | os.PathLike[str] | None = None,
         markdown_path: str | os.PathLike[str] | None = None) -> int:
     """Run paper 002's reproduction, print the tables, write the requested files; return 0."""
-    start = time.perf_counter()
-    res = compute()
-    print(text_report(res))
-    written = []
-    if json_path is not None:
-        with open(json_path, "w", encoding="utf-8") as fh:
-            json.dump(json_report(res), fh, indent=2)
-            fh.write("\n")
-        written.append(os.fspath(json_path))
-    if markdown_path is not None:
-        with open(markdown_path, "w", encoding="utf-8") as fh:
-            fh.write(markdown_report(res))
-        written.append(os.fspath(markdown_path))
-    if plot_dir is not None:
-        written += plot(res, plot_dir)
-    print(f"\n{len(written)} file(s) written" + (": " + ", ".join(written) if written else ""))
-    print(f"done in {time.perf_counter() - start:.1f} s")
-    sys.stdout.flush()
-    return 0
+    return run_paper(compute, text_report, json_report, markdown_report, plot, json_path=json_path,
+                     plot_dir=plot_dir, markdown_path=markdown_path)

@@ -26,11 +26,8 @@ JSON: SI units in key names, ``"inf"`` for a run that never converged, null for 
 
 from __future__ import annotations
 
-import json
 import math
 import os
-import sys
-import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,7 +36,10 @@ import numpy as np
 
 import uavgym  # noqa: F401  (registers the env ids)
 from baselines import make_controller
-from baselines.reproduction.paper000 import Table, _claims_table, _jsonable, _verdict  # noqa: F401
+from baselines.reproduction.report import (
+    FigureWriter, Table, claim, claims_table, jsonable, lower, markdown_section, regenerate_intro, run_paper,
+    seconds, text_section,
+)
 from uavgym import metrics
 from uavgym.envs.quadrotor_6dof import CONVERGENCE_BAND
 from uavgym.rollout import rollout
@@ -127,10 +127,6 @@ def convergence_metrics(run: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _lower(a: float, b: float) -> bool:
-    return bool(a < b and (b - a) > TIE_REL * max(abs(a), abs(b)))
-
-
 @dataclass
 class Results:
     setup: dict[str, Any]
@@ -142,10 +138,6 @@ class Results:
     claims: dict[str, list[dict[str, Any]]]
     runs: dict[str, dict[str, Any]]
     nominal_runs: dict[str, dict[str, Any]]
-
-
-def _claim(claim: str, paper: str, ours: str, passed: bool | None) -> dict[str, Any]:
-    return {"claim": claim, "paper": paper, "ours": ours, "pass": passed}
 
 
 def compute() -> Results:
@@ -163,7 +155,7 @@ def compute() -> Results:
         others = [ours[n] for n in CONTROLLERS if n != "paper"]
         paper_col = {n: PAPER_TABLE1[n][COLUMNS.index(col)] for n in CONTROLLERS}
         best[col] = {"best_ours": winner, "best_paper": min(paper_col, key=paper_col.get),
-                     "npbssm_best_ours": all(_lower(ours["paper"], o) for o in others),
+                     "npbssm_best_ours": all(lower(ours["paper"], o, TIE_REL) for o in others),
                      "npbssm_rank_ours": 1 + sum(v < ours["paper"] for v in others)}
 
     # disturbance observer (NPBSSM): RMS of D_hat - D on the translational channels, in the window
@@ -184,7 +176,7 @@ def compute() -> Results:
     claims_t1 = []
     for col in COLUMNS:
         b = best[col]
-        claims_t1.append(_claim(f"NPBSSM has the lowest {COLUMN_LABELS[col]}", "yes (Table 1)",
+        claims_t1.append(claim(f"NPBSSM has the lowest {COLUMN_LABELS[col]}", "yes (Table 1)",
                                 f"best: {LABELS[b['best_ours']]}; NPBSSM rank {b['npbssm_rank_ours']} of 5",
                                 b["npbssm_best_ours"]))
     reductions_rmse, reductions_sdte = [], []
@@ -194,24 +186,24 @@ def compute() -> Results:
         for col in COLUMNS[:4]:
             reductions_rmse.append(100.0 * (1.0 - table1["paper"][col] / table1[n][col]))
         reductions_sdte.append(100.0 * (1.0 - table1["paper"]["sdte_m"] / table1[n]["sdte_m"]))
-    claims_t1.append(_claim("NPBSSM reduces every RMSE against every rival", "by 10.0-84.9 %",
+    claims_t1.append(claim("NPBSSM reduces every RMSE against every rival", "by 10.0-84.9 %",
                             f"{min(reductions_rmse):+.1f} to {max(reductions_rmse):+.1f} %",
                             min(reductions_rmse) > 0))
-    claims_t1.append(_claim("NPBSSM reduces SDTE against every rival", "by 21.4-71.1 %",
+    claims_t1.append(claim("NPBSSM reduces SDTE against every rival", "by 21.4-71.1 %",
                             f"{min(reductions_sdte):+.1f} to {max(reductions_sdte):+.1f} %",
                             min(reductions_sdte) > 0))
 
     cp = conv["paper"]
     others = [conv[n] for n in CONTROLLERS if n != "paper"]
     claims_conv = [
-        _claim(f"NPBSSM converges within {CLAIMED_CONVERGENCE_S:g} s (band {CONVERGENCE_BAND:g} m)", "within 2 s",
-               _s(cp["convergence_s"]) + " s", cp["convergence_s"] <= CLAIMED_CONVERGENCE_S),
-        _claim(f"NPBSSM without overshoot (< {NO_OVERSHOOT_PCT:g} %, our threshold)", "no overshoot",
+        claim(f"NPBSSM converges within {CLAIMED_CONVERGENCE_S:g} s (band {CONVERGENCE_BAND:g} m)", "within 2 s",
+               seconds(cp["convergence_s"]) + " s", cp["convergence_s"] <= CLAIMED_CONVERGENCE_S),
+        claim(f"NPBSSM without overshoot (< {NO_OVERSHOOT_PCT:g} %, our threshold)", "no overshoot",
                f"{cp['overshoot_max_pct']:.1f} %", cp["overshoot_max_pct"] < NO_OVERSHOOT_PCT),
-        _claim("every rival converges slower or overshoots more than NPBSSM", "others slower or overshoot",
-               ", ".join(f"{LABELS[n]} {_s(conv[n]['convergence_s'])} s / {conv[n]['overshoot_max_pct']:.0f} %"
+        claim("every rival converges slower or overshoots more than NPBSSM", "others slower or overshoot",
+               ", ".join(f"{LABELS[n]} {seconds(conv[n]['convergence_s'])} s / {conv[n]['overshoot_max_pct']:.0f} %"
                          for n in CONTROLLERS if n != "paper"),
-               all(_lower(cp["convergence_s"], o["convergence_s"]) or _lower(cp["overshoot_max_pct"], o["overshoot_max_pct"])
+               all(lower(cp["convergence_s"], o["convergence_s"], TIE_REL) or lower(cp["overshoot_max_pct"], o["overshoot_max_pct"], TIE_REL)
                    for o in others)),
     ]
     return Results(setup, table1, whole, conv, observer, best,
@@ -220,10 +212,6 @@ def compute() -> Results:
 
 # ----------------------------------------------------------------------------------------------------------
 # formatting
-
-
-def _s(x: float) -> str:
-    return "inf" if math.isinf(x) else f"{x:.2f}"
 
 
 def _v(x: float) -> str:
@@ -255,7 +243,7 @@ def tables(res: Results) -> list[Table]:
         f"Paper 003, convergence under '{NOMINAL_SCENARIO}' (no disturbance), seed {SEED}",
         ["Controller", "Convergence (s)", "Overshoot x (%)", "Overshoot y (%)", "Overshoot z (%)",
          "Peak thrust (N)", "Saturated (%)"],
-        [[LABELS[n], _s(res.convergence[n]["convergence_s"])]
+        [[LABELS[n], seconds(res.convergence[n]["convergence_s"])]
          + [f"{res.convergence[n]['overshoot_pct'][a]:.1f}" for a in "xyz"]
          + [f"{res.convergence[n]['peak_thrust_N']:.2f}", f"{res.convergence[n]['saturation_pct']:.2f}"]
          for n in CONTROLLERS],
@@ -272,8 +260,8 @@ def tables(res: Results) -> list[Table]:
          for i, a in enumerate("xyz")],
         notes=["Paper: \"The disturbance observer accurately estimates disturbances\" (no number given)."],
     )
-    return [t1, whole, conv, do, _claims_table("Paper 003, Table-1 claims", res.claims["table1"]),
-            _claims_table("Paper 003, convergence claims", res.claims["convergence"])]
+    return [t1, whole, conv, do, claims_table("Paper 003, Table-1 claims", res.claims["table1"]),
+            claims_table("Paper 003, convergence claims", res.claims["convergence"])]
 
 
 def _setup_lines(res: Results) -> list[str]:
@@ -289,11 +277,8 @@ def _setup_lines(res: Results) -> list[str]:
 
 
 def text_report(res: Results) -> str:
-    head = f"Paper 003: {TITLE}"
-    parts = [head, "-" * len(head)] + _setup_lines(res)
-    for table in tables(res):
-        parts += ["", table.text()]
-    return "\n".join(parts)
+    """The plain-text report (what goes to stdout)."""
+    return text_section(f"Paper 003: {TITLE}", _setup_lines(res), tables(res))
 
 
 DISCUSSION = """
@@ -324,18 +309,13 @@ DISCUSSION = """
 
 
 def markdown_report(res: Results) -> str:
-    out = [f"## Paper 003: {TITLE}", "", "Regenerate this section (and the numbers and figures) with:", "",
-           "```", "uavgym reproduce 003 --markdown FILE [--json FILE] [--plot DIR]", "```", "",
-           "(or `python -m uavgym.cli reproduce 003 ...`). Every number under \"ours\" comes from that run.", ""]
-    out += [f"- {line}" for line in _setup_lines(res)]
-    for table in tables(res):
-        out += ["", table.markdown()]
-    out += ["", DISCUSSION.strip()]
-    return "\n".join(out) + "\n"
+    """The Markdown section that docs/REPRODUCTION.md includes."""
+    return markdown_section(f"Paper 003: {TITLE}", regenerate_intro(PAPER, ours="ours"), _setup_lines(res),
+                            tables(res), DISCUSSION)
 
 
 def json_report(res: Results) -> dict[str, Any]:
-    return _jsonable({
+    return jsonable({
         "paper": PAPER, "title": TITLE,
         "conventions": "SI units as in key names; never converged = \"inf\"; absent = null",
         "setup": res.setup,
@@ -357,22 +337,10 @@ def plot(res: Results, plot_dir: str | os.PathLike[str]) -> list[str]:
     """``paper_positions.png`` (x, y, z and the reference), ``paper_tracking_error.png`` (||e_pos||, log),
     ``nominal_convergence.png`` (position errors, first 8 s, no disturbance), ``paper_disturbance.png``
     (d1..d3 and NPBSSM's estimate). Metres, seconds."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    os.makedirs(plot_dir, exist_ok=True)
-    written: list[str] = []
+    figures = FigureWriter(plot_dir, dpi=110)
+    plt, save = figures.plt, figures.save
     colors = {"paper": "tab:blue", "itbssm": "tab:orange", "abs": "tab:green", "evbssm": "tab:red",
               "clbs": "tab:purple"}
-
-    def save(fig: Any, name: str) -> None:
-        path = os.path.join(os.fspath(plot_dir), name)
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
 
     fig, ax = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
     ref = res.runs["paper"]
@@ -424,7 +392,7 @@ def plot(res: Results, plot_dir: str | os.PathLike[str]) -> list[str]:
     ax[0].legend(loc="upper right", fontsize=8)
     ax[-1].set_xlabel("time (s)")
     save(fig, "paper_disturbance.png")
-    return written
+    return figures.written
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -435,26 +403,10 @@ def run(json_path: str | os.PathLike[str] | None = None, plot_dir: str | os.Path
         markdown_path: str | os.PathLike[str] | None = None) -> int:
     """Run paper 003's reproduction, print the tables, write the requested files; return 0 (failed claims
     are findings, not errors)."""
-    start = time.perf_counter()
-    res = compute()
-    print(text_report(res))
-    written = []
-    if json_path is not None:
-        with open(json_path, "w", encoding="utf-8") as fh:
-            json.dump(json_report(res), fh, indent=2)
-            fh.write("\n")
-        written.append(os.fspath(json_path))
-    if markdown_path is not None:
-        with open(markdown_path, "w", encoding="utf-8") as fh:
-            fh.write(markdown_report(res))
-        written.append(os.fspath(markdown_path))
-    if plot_dir is not None:
-        written += plot(res, plot_dir)
-    terminated = [f"{sc}/{n}: {r['termination']}" for sc, rs in ((MAIN_SCENARIO, res.runs), (NOMINAL_SCENARIO, res.nominal_runs))
-                  for n, r in rs.items() if r["termination"]]
-    if terminated:
-        print("\nWARNING: episodes ended early: " + "; ".join(terminated))
-    print(f"\n{len(written)} file(s) written" + (": " + ", ".join(written) if written else ""))
-    print(f"done in {time.perf_counter() - start:.1f} s")
-    sys.stdout.flush()
-    return 0
+    def terminated(res: Results) -> list[str]:
+        return [f"{sc}/{n}: {r['termination']}"
+                for sc, rs in ((MAIN_SCENARIO, res.runs), (NOMINAL_SCENARIO, res.nominal_runs))
+                for n, r in rs.items() if r["termination"]]
+
+    return run_paper(compute, text_report, json_report, markdown_report, plot, json_path=json_path,
+                     plot_dir=plot_dir, markdown_path=markdown_path, terminated=terminated)

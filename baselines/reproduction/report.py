@@ -192,7 +192,7 @@ class FigureWriter:
     records the path in :attr:`written`.
     """
 
-    def __init__(self, plot_dir: "str | os.PathLike[str]", dpi: int = 110) -> None:
+    def __init__(self, plot_dir: str | os.PathLike[str], dpi: int = 110) -> None:
         import matplotlib
 
         matplotlib.use("Agg")
@@ -219,10 +219,10 @@ class FigureWriter:
 
 def run_paper(compute: Callable[[], R], text_report: Callable[[R], str],
               json_report: Callable[[R], dict[str, Any]], markdown_report: Callable[[R], str],
-              plot: Callable[[R, "str | os.PathLike[str]"], list[str]],
-              json_path: "str | os.PathLike[str] | None" = None,
-              plot_dir: "str | os.PathLike[str] | None" = None,
-              markdown_path: "str | os.PathLike[str] | None" = None,
+              plot: Callable[[R, str | os.PathLike[str]], list[str]],
+              json_path: str | os.PathLike[str] | None = None,
+              plot_dir: str | os.PathLike[str] | None = None,
+              markdown_path: str | os.PathLike[str] | None = None,
               terminated: Optional[Callable[[R], list[str]]] = None) -> int:
     """The body of a paper module's ``run``: compute, print the text report, write the requested files.
 

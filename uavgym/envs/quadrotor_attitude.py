@@ -413,7 +413,7 @@ class QuadrotorAttitudeEnv(BatchEnv):
     ``-log(1 + (||e|| / 0.002 rad)^2) - 0.01 * mean((tau / tau_bar)^2) - 0.1 * (fraction of saturated
     axes)`` per step, and ``-100`` on a diverged step (weights: ours). The log form keeps the small
     steady-state errors visible next to the initial transient; with a quadratic cost residual SAC learned to
-    speed up the transient and made the steady state worse (see the issue note of the residual-RL work).
+    speed up the transient and made the steady state worse (README, "Results").
 
     ## Starting state and scenarios
 
