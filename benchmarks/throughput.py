@@ -48,6 +48,8 @@ from uavgym import kernels  # noqa: E402
 
 ENV_ID = "uavgym/QuadrotorAttitude-v0"
 RESIDUAL_ID = "uavgym/QuadrotorAttitude-Residual-v0"
+OTHER_IDS = ("uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0")
+"""The other plants (numpy only, no compiled kernel yet): single env and vector env at N = 256 and 4096."""
 SIZES = (1, 16, 256, 4096, 16384)
 
 
@@ -106,7 +108,8 @@ def action_block(shape: tuple[int, ...], count: int, seed: int = 0) -> list[np.n
 def bench_single(env_id: str, seconds: float, use_kernel: bool = True) -> dict[str, Any]:
     env = gym.make(env_id)
     batch = env.unwrapped.batch  # the plain env's, also under the residual wrapper
-    batch.use_kernel = use_kernel and batch.use_kernel
+    if hasattr(batch, "use_kernel"):  # plants without a compiled kernel run numpy anyway
+        batch.use_kernel = use_kernel and batch.use_kernel
     acts = action_block(env.action_space.shape, 4096)
     env.reset(seed=0)
     for i in range(20):  # warm up (compiles the kernels on first use)
@@ -129,7 +132,7 @@ def bench_single(env_id: str, seconds: float, use_kernel: bool = True) -> dict[s
         "us_per_step": 1e6 / r["per_wall_s"],
         "episodes": episodes[0],
         "steps": r["calls"],
-        "kernels": bool(batch.use_kernel),
+        "kernels": bool(getattr(batch, "use_kernel", False)),
     }
 
 
@@ -154,7 +157,7 @@ def bench_vector(env_id: str, n: int, seconds: float, threads: int = 1) -> dict[
     if threads > 1:
         kwargs["threads"] = threads
     envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
-    acts = action_block((n, 3), 4)
+    acts = action_block((n,) + envs.single_action_space.shape, 4)
     envs.reset(seed=0)
     for i in range(3):
         envs.step(acts[i % 4])
@@ -377,6 +380,11 @@ def report(res: dict[str, Any]) -> str:
             lines.append(
                 f"| {label} | {fmt(r['steps_per_s'])} | {fmt(r['steps_per_cpu_s'])} | {fmt(r['physics_steps_per_s'])} | {r['us_per_step']:.1f} |"
             )
+    for env_id, r in res.get("other_single", {}).items():
+        lines.append(
+            f"| {env_id}, single env, random actions | {fmt(r['steps_per_s'])} | {fmt(r['steps_per_cpu_s'])} | "
+            f"{fmt(r['physics_steps_per_s'])} | {r['us_per_step']:.1f} |"
+        )
     if "expert" in res:
         lines.append(f"| the expert alone (FiniteTimeBackstepping.act, N = 1) | {fmt(1e6 / res['expert']['us_per_act'])} | "
                      f"{fmt(1e6 / res['expert']['us_per_act_cpu'])} | | {res['expert']['us_per_act']:.1f} |")
@@ -440,6 +448,10 @@ def main(argv: list[str] | None = None) -> int:
         res["vector"].append({"env": ENV_ID, **bench_vector(ENV_ID, n, seconds, threads=2)})
     for n in [s for s in sizes if s in (256, 4096)]:
         res["vector"].append({"env": RESIDUAL_ID, **bench_vector(RESIDUAL_ID, n, seconds)})
+    res["other_single"] = {env_id: bench_single(env_id, seconds) for env_id in OTHER_IDS}
+    for env_id in OTHER_IDS:
+        for n in [s for s in sizes if s in (256, 4096)]:
+            res["vector"].append({"env": env_id, **bench_vector(env_id, n, seconds)})
     res["kernel"] = bench_kernel(4096, seconds)
     res["memory"] = bench_memory()
     if train_steps > 0:
