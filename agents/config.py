@@ -27,8 +27,8 @@ class RunConfig:
     :param timesteps: agent steps to train for
     :param seed: seed of the algorithm and of the training envs
     :param n_envs: parallel training envs
-    :param train_scenario: scenario the agent trains on
-    :param eval_scenario: scenario the final comparison runs on
+    :param train_scenario: scenario the agent trains on (None: the env's default scenario)
+    :param eval_scenario: scenario the final comparison runs on (None: the env's default scenario)
     :param eval_seeds: number of evaluation seeds
     :param eval_seed_start: first evaluation seed (held out: training episodes draw from ``seed``'s stream)
     :param checkpoint_every: agent steps between checkpoints (model, and replay buffer for SAC/TD3)
@@ -46,8 +46,8 @@ class RunConfig:
     timesteps: int = 30_000
     seed: int = 0
     n_envs: int = 1
-    train_scenario: str = "paper"
-    eval_scenario: str = "paper"
+    train_scenario: str | None = None
+    eval_scenario: str | None = None
     eval_seeds: int = 5
     eval_seed_start: int = 1000
     checkpoint_every: int = 10_000
@@ -55,7 +55,8 @@ class RunConfig:
     error_shape: str | None = None
 
     def validate(self) -> None:
-        """Raise ValueError naming the first bad field, before anything is built or trained."""
+        """Raise ValueError naming the first bad field, before anything is built or trained; fill in the
+        env's default scenario where none is given."""
         from agents.algorithms import ALGORITHMS
         from baselines import controller_names
 
@@ -86,7 +87,12 @@ class RunConfig:
         module_name = spec.entry_point.split(":")[0] if isinstance(spec.entry_point, str) else None
         if module_name is not None:
             import importlib
+            import inspect
 
+            env_class = gym.envs.registration.load_env_creator(spec.entry_point)
+            default = inspect.signature(env_class).parameters["scenario"].default
+            self.train_scenario = self.train_scenario or default
+            self.eval_scenario = self.eval_scenario or default
             scenarios = importlib.import_module(module_name.replace(".envs.", ".scenarios.")).SCENARIOS
             for name in ("train_scenario", "eval_scenario"):
                 if getattr(self, name) not in scenarios:

@@ -285,8 +285,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", default="uavgym/QuadrotorAttitude-v0", help="plain env id")
     parser.add_argument("--scenario", default="paper")
     parser.add_argument(
-        "--controllers", nargs="+", default=["paper", "literature", "pid"],
-        help="expert names and/or training run directories",
+        "--controllers", nargs="+", default=None,
+        help="expert names and/or training run directories (default: every model-based controller of the env)",
     )
     parser.add_argument("--reference", default=None, help="controller to compare against (default: the first)")
     parser.add_argument("--seeds", type=int, default=5, help="number of seeds")
@@ -302,7 +302,9 @@ def main(args: argparse.Namespace) -> int:
         raise SystemExit("--seeds must be >= 1")
     if args.env not in gym.registry:
         raise SystemExit(f"unknown env id {args.env!r}")
-    controllers = resolve_controllers(args.env, args.controllers)
+    from baselines import controller_names
+
+    controllers = resolve_controllers(args.env, args.controllers or controller_names(args.env))
     result = evaluate(
         args.env,
         controllers,
