@@ -14,6 +14,7 @@ import numpy as np
 from baselines.command_filter import FiniteTimeCommandFilter, signed_power
 from baselines.observers import MomentumDisturbanceObserver
 from uavgym.control import ControlSpec, Measurement
+from uavgym.kernels import enabled as kernels_enabled
 from uavgym.plants.quadrotor_attitude import (
     AttitudeParams,
     euler_rate_matrix,
@@ -21,6 +22,18 @@ from uavgym.plants.quadrotor_attitude import (
     gyroscopic_torque,
     mat_vec,
 )
+
+
+_KERNEL = []
+
+
+def _kernel():
+    """:func:`baselines.kernels.backstepping_act`, imported (with numba) on first use."""
+    if not _KERNEL:
+        from baselines.kernels import backstepping_act
+
+        _KERNEL.append(backstepping_act)
+    return _KERNEL[0]
 
 
 @dataclass(frozen=True)
@@ -102,6 +115,11 @@ class FiniteTimeBackstepping:
         self.kappa1 = np.zeros(shape)
         self.kappa2 = np.zeros(shape)
         self._fresh = np.ones(num_envs, dtype=bool)
+        self.use_kernel = self._kernel_law() is not None and kernels_enabled()
+        """Run :func:`baselines.kernels.backstepping_act` instead of the numpy code below (same arithmetic, to
+        ~1e-15 per call; see :mod:`baselines.kernels`). On when numba is usable and ``UAVGYM_NUMBA`` is not
+        ``0``, and only for the control laws the kernel knows (a subclass that overrides them runs numpy)."""
+        self._kernel_cache: tuple | None = None
 
     @classmethod
     def default_gains(cls) -> BacksteppingGains:
@@ -126,7 +144,55 @@ class FiniteTimeBackstepping:
         g = self.gains
         return g.d2 * z2 + g.m2 * signed_power(gamma2, 2 * g.p - 1)
 
+    def _kernel_law(self) -> int | None:
+        """The kernel's code for this class's control laws, or None where the kernel does not have them."""
+        laws = (type(self)._virtual_law, type(self)._rate_feedback, type(self).act)
+        for code, cls in ((0, FiniteTimeBackstepping), (1, PrintedLawBackstepping)):
+            if laws == (cls._virtual_law, cls._rate_feedback, FiniteTimeBackstepping.act):
+                return code
+        return None
+
+    def _kernel_args(self) -> tuple:
+        """(J, params, law, has_limit) for the kernel, rebuilt when the gains, spec or inertia change."""
+        g, spec, J = self.gains, self.spec, self.J
+        cache = self._kernel_cache
+        if cache is not None and cache[0] is g and cache[1] is spec and cache[2] is J:
+            return cache[3]
+        from baselines import kernels
+
+        params = np.empty(kernels.NUM_PARAMS)
+        params[[kernels.D1, kernels.D2, kernels.M1, kernels.M2, kernels.L1, kernels.L2]] = g.d1, g.d2, g.m1, g.m2, g.l1, g.l2
+        params[[kernels.RHO1, kernels.RHO2, kernels.EPS1, kernels.EPS2]] = (
+            self.filter.rho1, self.filter.rho2, self.observer.eps1, self.observer.eps2
+        )
+        limit = self.filter.limit
+        params[[kernels.P, kernels.POWER, kernels.LIMIT, kernels.DT]] = g.p, 2 * g.p - 1, np.nan if limit is None else limit, spec.dt
+        J_arr = np.ascontiguousarray(np.broadcast_to(np.asarray(J, dtype=float), (3,)))
+        args = (J_arr, params, self._kernel_law(), limit is not None)
+        self._kernel_cache = (g, spec, J, args)
+        return args
+
+    def _act_kernel(self, m: Measurement) -> np.ndarray:
+        J, params, law, has_limit = self._kernel_args()
+        kernel = _kernel()
+        obs, filt = self.observer, self.filter
+        shape = obs.estimate.shape
+        n = shape[0]
+        if m.y.shape != (n, 6) or m.reference.shape != (n, 3, 3) or m.last_input.shape != shape or m.first.shape != (n,):
+            raise ValueError(f"{type(self).__name__} was built for {n} copies of the attitude plant; got a measurement "
+                             f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
+        estimate, tau = np.empty(shape), np.empty(shape)
+        kernel(
+            m.y, m.reference, m.last_input, m.first, self._fresh, J, params, law, has_limit,
+            obs.h_hat, obs.integral, obs.estimate, obs._innovation, obs._rate, filt.x1, filt.x2,
+            self.kappa1, self.kappa2, estimate, tau,
+        )
+        obs.estimate = estimate
+        return tau
+
     def act(self, m: Measurement) -> np.ndarray:
+        if self.use_kernel:
+            return self._act_kernel(m)
         g, dt, J = self.gains, self.spec.dt, self.J
         attitude, omega = m.y[:, :3], m.y[:, 3:]
         start = self._fresh | m.first

@@ -49,7 +49,7 @@ from uavgym import kernels  # noqa: E402
 ENV_ID = "uavgym/QuadrotorAttitude-v0"
 RESIDUAL_ID = "uavgym/QuadrotorAttitude-Residual-v0"
 OTHER_IDS = ("uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0")
-"""The other plants (numpy only, no compiled kernel yet): single env and vector env at N = 256 and 4096."""
+"""The other plants (compiled kernels: the 6-DOF step, the delay plant's RK4): single env and vector env at N = 256 and 4096."""
 SIZES = (1, 16, 256, 4096, 16384)
 
 
@@ -268,6 +268,7 @@ def bench_training(train_steps: int) -> dict[str, Any]:
 
     torch.set_num_threads(1)  # as agents.training.train does
     config = RunConfig(timesteps=HYPERPARAMETERS["sac"]["learning_starts"] + train_steps)
+    config.validate()  # fills in the env's default scenario
     learning_starts = HYPERPARAMETERS["sac"]["learning_starts"]
     env = Timer(make_training_vec_env(config))
     with tempfile.TemporaryDirectory() as tmp:

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Sequence
 
 import numpy as np
 from gymnasium import spaces
 
-from uavgym import metrics
+from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
 from uavgym.envs.base import BatchEnv
 from uavgym.effects.disturbances import PowerSinusoidSumState
@@ -96,6 +97,20 @@ class TrajectoryBatch:
         self.disturbance = (
             PowerSinusoidSumState(scenario.disturbance, num_envs) if scenario.disturbance is not None else None
         )
+        # Performance internals (none changes a result):
+        # - a scenario that draws nothing at reset starts every copy from the same values (set without a loop);
+        # - the observation of the current measurement is kept once computed (by the step kernel).
+        self._fixed_start = _starts_fixed(scenario, params, self.disturbance)
+        self._obs_now: np.ndarray | None = None
+        self._obs_key: np.ndarray | None = None
+        self._obs_scale = np.repeat(
+            [OBS_POSITION, OBS_VELOCITY, OBS_ANGLE, OBS_ANGLE, OBS_RATE, OBS_VELOCITY, OBS_ACCELERATION], [3, 3, 2, 1, 3, 3, 3]
+        )
+        self._no_disturbance = np.zeros((num_envs, 3, 6))
+        #: step with the compiled twin of :meth:`step` (:func:`uavgym.kernels.quadrotor_6dof.step`): same
+        #: arithmetic, one loop over the copies. False: the numpy code below (the specification).
+        self.use_kernel = kernels.enabled() and _kernel_supports(reward)
+        self._kernel_reward = reward  # the weights use_kernel was decided for
 
     def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
         """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
@@ -103,19 +118,44 @@ class TrajectoryBatch:
         Draw order per copy (fixed, so seeds reproduce): initial state, reference, mass and inertia
         factors, disturbance.
         """
-        for rng, row in zip(rngs, rows):
-            self.x[row] = self.scenario.sample_initial_state(rng)
-            self.reference_params[row] = self.scenario.sample_reference(rng)
-            mass_factor, inertia_factor = self.scenario.sample_model_scale(rng)
-            self.mass[row] = self.params.mass * mass_factor
-            self.J[row] = self.params.J * inertia_factor
-        if self.disturbance is not None:
-            self.disturbance.reset(rngs, rows)
+        if self._fixed_start is not None:
+            # the scenario draws nothing: every copy starts from the values the draws below give
+            rows = np.asarray(rows, dtype=int)
+            x0, ref0, m0, J0, d0 = self._fixed_start
+            self.x[rows], self.reference_params[rows], self.mass[rows], self.J[rows] = x0, ref0, m0, J0
+            if self.disturbance is not None:
+                self.disturbance.params[rows] = d0
+        else:
+            for rng, row in zip(rngs, rows):
+                self.x[row] = self.scenario.sample_initial_state(rng)
+                self.reference_params[row] = self.scenario.sample_reference(rng)
+                mass_factor, inertia_factor = self.scenario.sample_model_scale(rng)
+                self.mass[row] = self.params.mass * mass_factor
+                self.J[row] = self.params.J * inertia_factor
+            if self.disturbance is not None:
+                self.disturbance.reset(rngs, rows)
         rows = np.asarray(rows, dtype=int)
         self.t[rows] = 0.0
         self.step_count[rows] = 0
+        self.last_input = self.last_input.copy()  # the last step's info holds the old array
         self.last_input[rows] = 0.0
         self.first[rows] = True
+        if self._obs_key is self.t and rows.size:  # refresh the kept observation of the reset copies only
+            self._obs_now = self._obs_now.copy()  # the last step returned the old array
+            sub = Measurement(
+                t=self.t[rows],
+                y=self.x[rows],
+                reference=RampSinusoid.evaluate(self.t[rows], self.reference_params[rows]),
+                last_input=self.last_input[rows],
+                first=self.first[rows],
+            )
+            self._obs_now[rows] = self.observation(sub)
+
+    def current_observation(self, m: Measurement | None = None) -> np.ndarray:
+        """``observation(measurement())`` of the current state, (N, 22) float32; pass ``m`` if you have it."""
+        if self._obs_key is self.t:
+            return self._obs_now
+        return self.observation(m if m is not None else self.measurement())
 
     def disturbance_at(self, t: np.ndarray) -> np.ndarray:
         """True d1..d6 (N, 6) at times t (N,)."""
@@ -164,8 +204,10 @@ class TrajectoryBatch:
         e[:, 3] = wrap_angle(e[:, 3])
         return e
 
-    def truth(self) -> dict[str, np.ndarray]:
-        """Hidden truth for metrics at the current time."""
+    def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
+        if rows is not None:
+            return self._truth_rows(np.asarray(rows, dtype=int))
         ref = self.reference_at(self.t)
         return {
             "time": self.t.copy(),
@@ -178,6 +220,27 @@ class TrajectoryBatch:
             "disturbance": self.disturbance_at(self.t),
         }
 
+    def _truth_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]:
+        """``truth()`` restricted to ``rows``, computed for those copies only (the same arithmetic)."""
+        t, x = self.t[rows], self.x[rows]
+        ref = RampSinusoid.evaluate(t, self.reference_params[rows])
+        if self.disturbance is None:
+            d = np.zeros((rows.size, 6))
+        elif type(self.disturbance) is PowerSinusoidSumState:  # its __call__ on the rows' parameters
+            d = self.disturbance.spec.evaluate(t, self.disturbance.params[rows])
+        else:
+            d = self.disturbance_at(self.t)[rows]
+        return {
+            "time": t,
+            "position": x[:, 0:3],
+            "attitude": x[:, 3:6],
+            "velocity": x[:, 6:9],
+            "euler_rate": x[:, 9:12],
+            "reference": ref[:, 0],
+            "tracking_error": self.tracking_error(x, ref),
+            "disturbance": d,
+        }
+
     def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """Apply rotor-thrust commands F1..F4 (N, 4) in N for one control period.
 
@@ -188,7 +251,13 @@ class TrajectoryBatch:
         :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
             truncated (N,), and the truth after the step plus the applied/commanded thrusts, saturation
             and the applied U1..U4.
+
+        The numpy code below is the specification. With :attr:`use_kernel` its compiled twin
+        :func:`uavgym.kernels.quadrotor_6dof.step` runs instead: a change here must be made there too
+        (``tests/test_kernels_other_plants.py`` compares the two).
         """
+        if self.use_kernel and self.reward_weights is self._kernel_reward:
+            return self._step_kernel(command)
         p = self.params
         deviation = command - self.thrust_center
         applied = self.thrust_center + saturate(deviation, self.thrust_half)
@@ -232,6 +301,97 @@ class TrajectoryBatch:
         reward = np.where(code > 0, -w.termination_penalty, reward)
         info.update(applied_input=applied, commanded_input=command.copy(), saturated=sat_mask, body_input=body)
         return reward, code, truncated, info
+
+    def _step_kernel(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """:meth:`step` through its compiled twin (and the observation of the new measurement with it)."""
+        from uavgym.kernels import quadrotor_6dof as kernel
+
+        n, p, w, dist = self.num_envs, self.params, self.reward_weights, self.disturbance
+        command = np.ascontiguousarray(command, dtype=float)
+        if command.shape != (n, 4):
+            raise ValueError(f"command must have shape {(n, 4)}, got {command.shape}")
+        spec = dist.spec if dist is not None else None
+        terms = _disturbance_terms(spec)
+        t0 = self.t
+        self.step_count += 1
+        self.t = self.step_count * self.dt
+        x_new, applied, body, err, d_now = (np.empty((n, k)) for k in (12, 4, 4, 4, 6))
+        sat_mask, code = np.empty((n, 4), dtype=bool), np.empty(n, dtype=np.int64)
+        reward, ref, obs = np.empty(n), np.empty((n, 3, 4)), np.empty((n, OBS_SIZE), dtype=np.float32)
+        kernel.step(
+            self.x, command, self.thrust_center, self.thrust_half, float(p.arm_length), float(p.drag_coefficient),
+            self.mass, self.J, float(p.gravity),
+            dist.params if dist is not None else self._no_disturbance, dist is not None, *terms,
+            t0, self.t, self.reference_params, self.dt, self.substeps,
+            plant.MAX_TILT, plant.MAX_RATE, plant.MAX_POSITION_ERROR,
+            float(w.error_scale), w.error_shape == "log", float(w.effort), float(w.saturation),
+            float(w.termination_penalty), self._obs_scale,
+            x_new, applied, sat_mask, body, code, reward, ref, err, d_now, obs,
+        )
+        self.x = x_new
+        self.last_input = applied
+        self.first[:] = False
+        self._obs_now, self._obs_key = obs, self.t
+        truncated = self.step_count >= self.scenario.num_steps
+        info = {
+            "time": self.t.copy(),
+            "position": x_new[:, 0:3].copy(),
+            "attitude": x_new[:, 3:6].copy(),
+            "velocity": x_new[:, 6:9].copy(),
+            "euler_rate": x_new[:, 9:12].copy(),
+            "reference": ref[:, 0].copy(),
+            "tracking_error": err,
+            "disturbance": d_now,
+            "applied_input": applied,
+            "commanded_input": command.copy(),
+            "saturated": sat_mask,
+            "body_input": body,
+        }
+        return reward, code, truncated, info
+
+
+def _disturbance_terms(spec: Any) -> tuple:
+    """The terms of a :class:`PowerSinusoidSum` as the step kernel takes them (placeholders for None)."""
+    if spec is None:
+        return np.zeros(1), np.zeros(1), np.zeros(1), np.ones(1, dtype=np.int64), 0.0, 1.0
+    return (
+        np.asarray(spec.amplitude, dtype=float), np.asarray(spec.frequency, dtype=float),
+        np.asarray(spec.phase, dtype=float), np.asarray(spec.power, dtype=np.int64),
+        float(spec.decay_amplitude), float(spec.decay_time),
+    )
+
+
+def _starts_fixed(scenario: TrajectoryScenario, params: plant.QuadrotorParams, disturbance: Any) -> tuple | None:
+    """``(x0, reference parameters, mass, J, disturbance parameters)`` of every copy's start if the scenario
+    draws no random number at reset (what ``TrajectoryBatch.reset`` would set), else None.
+
+    Found by running the draws on a generator and checking that its state did not move, so a scenario or
+    effect that starts to draw numbers is never taken for a fixed one.
+    """
+    if type(disturbance) not in (type(None), PowerSinusoidSumState):
+        return None
+    rng = np.random.default_rng(0)
+    before = rng.bit_generator.state
+    x0 = scenario.sample_initial_state(rng)
+    ref0 = scenario.sample_reference(rng)
+    mass_factor, inertia_factor = scenario.sample_model_scale(rng)
+    d0 = disturbance.spec.sample(rng) if disturbance is not None else None
+    if rng.bit_generator.state != before:
+        return None
+    return x0, ref0, params.mass * mass_factor, params.J * inertia_factor, d0
+
+
+KERNEL_REWARD_FIELDS = ("error_scale", "effort", "saturation", "termination_penalty", "error_shape")
+"""The :class:`TrackingReward` the step kernel computes; a reward with other fields runs the numpy path."""
+
+
+def _kernel_supports(reward: TrackingReward) -> bool:
+    """Whether the step kernel computes exactly what :meth:`TrajectoryBatch.step` does for this reward."""
+    return (
+        type(reward) is TrackingReward
+        and tuple(f.name for f in dataclasses.fields(reward)) == KERNEL_REWARD_FIELDS
+        and reward.error_shape in ("quadratic", "log")
+    )
 
 
 class QuadrotorTrajectoryEnv(BatchEnv):

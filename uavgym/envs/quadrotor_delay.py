@@ -7,7 +7,7 @@ from typing import Any, Sequence
 import numpy as np
 from gymnasium import spaces
 
-from uavgym import metrics
+from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
 from uavgym.envs.base import BatchEnv
 from uavgym.effects.delay import TimeDelayState
@@ -83,6 +83,15 @@ class DelayBatch:
         self.last_input = np.tile(self.trim, (num_envs, 1))
         self.first = np.ones(num_envs, dtype=bool)
         self.gain_scale = np.ones((num_envs, self.m))
+        # Performance internals (none changes a result): the observation of the current measurement is kept
+        # once a step has computed it (reset refreshes the reset copies only); the quadrotor plant is
+        # integrated by its compiled twin when kernels are on.
+        self._obs_now: np.ndarray | None = None
+        self._obs_key: np.ndarray | None = None
+        #: integrate the quadrotor plant with :func:`uavgym.kernels.quadrotor_delay.integrate_quadrotor`
+        #: (same arithmetic, one loop over the copies). False: the numpy code (the specification).
+        self.use_kernel = kernels.enabled() and self.quadrotor
+        self._fixed_start = _starts_fixed(scenario)
 
     # ---------------------------------------------------------------- episode start
 
@@ -94,9 +103,12 @@ class DelayBatch:
         """
         rows = np.asarray(rows, dtype=int)
         rngs = list(rngs)
-        for rng, row in zip(rngs, rows):
-            self.x[row] = self.scenario.sample_initial_state(rng)
-            self.gain_scale[row] = self.scenario.sample_gain_scale(rng)
+        if self._fixed_start is not None:  # the scenario draws neither: set what the draws below give
+            self.x[rows], self.gain_scale[rows] = self._fixed_start
+        else:
+            for rng, row in zip(rngs, rows):
+                self.x[row] = self.scenario.sample_initial_state(rng)
+                self.gain_scale[row] = self.scenario.sample_gain_scale(rng)
         self.delay.reset(rngs, rows, self.trim, self.x[rows])
         if self.gust is not None:
             self.gust.reset(rngs, rows)
@@ -104,12 +116,17 @@ class DelayBatch:
             self.load.reset(rngs, rows)
         self.y = self.y.copy()
         self.y[rows] = self.x[rows]
+        kept = self._obs_now if self._obs_key is self.t else None
         self.t = self.t.copy()
         self.t[rows] = 0.0
         self.step_count[rows] = 0
         self.last_input = self.last_input.copy()
         self.last_input[rows] = self.trim
         self.first[rows] = True
+        if kept is not None:  # refresh the kept observation of the reset copies only
+            kept = kept.copy()  # the last step returned the old array
+            kept[rows] = self.observation(self._measurement_rows(rows))
+            self._obs_now, self._obs_key = kept, self.t
 
     # ---------------------------------------------------------------- what is known
 
@@ -146,6 +163,16 @@ class DelayBatch:
             first=self.first.copy(),
         )
 
+    def _measurement_rows(self, rows: np.ndarray, reference: np.ndarray | None = None) -> Measurement:
+        """``measurement()`` of copies ``rows`` only (not copied: for computing, not for keeping)."""
+        return Measurement(
+            t=self.t[rows],
+            y=self.y[rows],
+            reference=self.reference_at(self.t[rows]) if reference is None else reference,
+            last_input=self.last_input[rows],
+            first=self.first[rows],
+        )
+
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, n + 3 m) built from a measurement (see the env docstring)."""
         ref = m.reference[:, 0]
@@ -156,13 +183,30 @@ class DelayBatch:
 
     def current_observation(self, m: Measurement | None = None) -> np.ndarray:
         """``observation(measurement())`` of the current state."""
+        if self._obs_key is self.t:
+            return self._obs_now
         return self.observation(m if m is not None else self.measurement())
 
-    def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
-        ref = self.reference_at(self.t)[:, 0]
+    def truth(self, rows: np.ndarray | None = None, reference: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given).
+
+        ``reference``: ``reference_at(self.t)`` if the caller has it (all copies).
+        """
+        if rows is not None:
+            rows = np.asarray(rows, dtype=int)
+            ref = self.reference_at(self.t[rows])[:, 0]
+            out = self.x[rows][:, self.position_index]
+            return {
+                "time": self.t[rows],
+                "state": self.x[rows],
+                "output": out,
+                "reference": ref,
+                "tracking_error": out - ref,
+                "disturbance": self.disturbance_now()[rows],
+            }
+        ref = (self.reference_at(self.t) if reference is None else reference)[:, 0]
         out = self.x[:, self.position_index]
-        info = {
+        return {
             "time": self.t.copy(),
             "state": self.x.copy(),
             "output": out,
@@ -170,10 +214,6 @@ class DelayBatch:
             "tracking_error": out - ref,
             "disturbance": self.disturbance_now(),
         }
-        if rows is not None:
-            rows = np.asarray(rows, dtype=int)
-            info = {k: v[rows] for k, v in info.items()}
-        return info
 
     # ---------------------------------------------------------------- one control period
 
@@ -183,6 +223,17 @@ class DelayBatch:
             inertia = np.ascontiguousarray(p.I / self.gain_scale[:, :3])
             mass = p.mass / self.gain_scale[:, 3]
             omega_r = plant.rotor_speed_sum(acting, p)
+            if self.use_kernel:
+                from uavgym.kernels import quadrotor_delay as kernel
+
+                out = np.empty_like(self.x)
+                with np.errstate(all="ignore"):
+                    jr = p.rotor_inertia * omega_r
+                    kernel.integrate_quadrotor(
+                        self.x, np.ascontiguousarray(acting), np.ascontiguousarray(w, dtype=float), inertia,
+                        np.ascontiguousarray(mass), jr, self.dt, self.substeps, out,
+                    )
+                return out
 
             def f(x: np.ndarray, tau: float) -> np.ndarray:
                 return plant.quadrotor_derivatives(x, acting, w, inertia, mass, p.rotor_inertia, omega_r)
@@ -233,7 +284,8 @@ class DelayBatch:
         code = np.where(finite, np.where(tilt, 2, np.where(fast, 3, np.where(high, 4, 0))), 1)
         truncated = self.step_count >= self.scenario.num_steps
 
-        info = self.truth()
+        reference = self.reference_at(self.t)
+        info = self.truth(reference=reference)
         rw = self.reward_weights
         err = info["tracking_error"]
         if not finite.all():
@@ -242,7 +294,20 @@ class DelayBatch:
         reward = -(rw.error_cost(err) + rw.effort * effort + rw.saturation * np.mean(sat_mask, axis=1))
         reward = np.where(code > 0, -rw.termination_penalty, reward)
         info.update(applied_input=applied, delayed_input=acting, commanded_input=command.copy(), saturated=sat_mask)
+        # the observation of the new measurement, kept for current_observation()
+        self._obs_now = self.observation(self._measurement_rows(slice(None), reference))
+        self._obs_key = self.t
         return reward, code, truncated, info
+
+
+def _starts_fixed(scenario: DelayScenario) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(x0, gain factors)`` of every copy's start if the scenario draws no random number for them at reset
+    (what the first two draws of ``DelayBatch.reset`` give), else None. Found by running the draws on a
+    generator and checking that its state did not move."""
+    rng = np.random.default_rng(0)
+    before = rng.bit_generator.state
+    x0, gain = scenario.sample_initial_state(rng), scenario.sample_gain_scale(rng)
+    return (x0, gain) if rng.bit_generator.state == before else None
 
 
 class QuadrotorDelayEnv(BatchEnv):

@@ -60,13 +60,15 @@ def residual_input(beta: float, action: np.ndarray, u_max: np.ndarray) -> np.nda
 
 def residual_command(spec: ControlSpec, expert_input: np.ndarray, residual: np.ndarray) -> np.ndarray:
     """The wrapped env's normalised action for the expert's input plus the correction (N m), float32."""
-    return np.clip(spec.normalize(expert_input + residual), -1.0, 1.0).astype(np.float32)
+    # np.minimum(np.maximum(.)) is np.clip's arithmetic (NaN stays NaN) without its dispatch overhead
+    return np.minimum(np.maximum(spec.normalize(expert_input + residual), -1.0), 1.0).astype(np.float32)
 
 
 def with_expert_input(spec: ControlSpec, obs: np.ndarray, expert_input: np.ndarray) -> np.ndarray:
     """The wrapped env's observation followed by the expert's normalised command, clipped to +-2."""
-    u_e = np.clip(spec.normalize(expert_input), -EXPERT_OBS_CLIP, EXPERT_OBS_CLIP)
-    return np.concatenate([obs, u_e], axis=-1).astype(np.float32)
+    u_e = np.minimum(np.maximum(spec.normalize(expert_input), -EXPERT_OBS_CLIP), EXPERT_OBS_CLIP)
+    # concatenated straight into float32: the same casts as concatenating in float64, then .astype(float32)
+    return np.concatenate([obs, u_e], axis=-1, dtype=np.float32)
 
 
 def expert_act(expert: Controller, measurement: Measurement, last: np.ndarray | None) -> np.ndarray:
@@ -74,10 +76,9 @@ def expert_act(expert: Controller, measurement: Measurement, last: np.ndarray | 
     the measurement may be non-finite) keeps its ``last`` input, so the observation stays finite."""
     with np.errstate(all="ignore"):
         u = np.asarray(expert.act(measurement), dtype=float)
-    if last is not None:
+    if last is not None and not np.isfinite(u).all():  # the usual case: all finite, one check
         bad = ~np.isfinite(u).all(axis=-1)
-        if bad.any():
-            u = np.where(bad[..., None], last, u)
+        u = np.where(bad[..., None], last, u)
     return u
 
 

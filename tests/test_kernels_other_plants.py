@@ -1,0 +1,151 @@
+"""The compiled kernels of the 6-DOF and delay plants against their numpy twins (to 1e-12), and the
+shortcuts that come with them (fixed starts, kept observations) against the per-copy code."""
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import uavgym  # noqa: F401
+from uavgym import kernels
+from uavgym.rewards import TrackingReward
+from uavgym.scenarios.quadrotor_6dof import SCENARIOS as TRAJECTORY_SCENARIOS
+from uavgym.scenarios.quadrotor_delay import SCENARIOS as DELAY_SCENARIOS
+
+needs_kernels = pytest.mark.skipif(not kernels.enabled(), reason="numba kernels are off (UAVGYM_NUMBA=0 or no numba)")
+
+
+def _run(env_id, scenario, use_kernel, dim, reward=None, steps=300, seed=3):
+    kwargs = {} if reward is None else {"reward": reward}
+    env = gym.make(env_id, scenario=scenario, **kwargs).unwrapped
+    env.batch.use_kernel = use_kernel
+    rng = np.random.default_rng(seed)
+    out = [env.reset(seed=seed)]
+    for _ in range(steps):  # small random actions about hover (-0.02): episodes run, some diverge
+        a = (0.3 * rng.uniform(-1, 1, dim) - 0.02).astype(np.float32)
+        obs, r, te, tr, info = env.step(a)
+        out.append((obs, dict(info, reward=r, terminated=te, truncated=tr)))
+        if te or tr:
+            out.append(env.reset())
+    return out
+
+
+def _assert_close(compiled, numpy_path):
+    assert len(compiled) == len(numpy_path)
+    for (o1, i1), (o2, i2) in zip(compiled, numpy_path):
+        assert o1.dtype == o2.dtype == np.float32
+        np.testing.assert_allclose(o1, o2, rtol=1e-6, atol=1e-6)
+        assert i1.keys() == i2.keys()
+        for key in i1:
+            if isinstance(i1[key], str):
+                assert i1[key] == i2[key]
+            else:
+                assert np.asarray(i1[key]).dtype == np.asarray(i2[key]).dtype, key
+                np.testing.assert_allclose(i1[key], i2[key], rtol=1e-12, atol=1e-12, err_msg=key)
+
+
+@needs_kernels
+@pytest.mark.parametrize("scenario", sorted(TRAJECTORY_SCENARIOS))
+@pytest.mark.parametrize("shape", ["quadratic", "log"])
+def test_trajectory_step_kernel_matches_the_numpy_step(scenario, shape):
+    reward = TrackingReward(error_scale=0.1, error_shape=shape)
+    env_id = "uavgym/QuadrotorTrajectory-v0"
+    _assert_close(_run(env_id, scenario, True, 4, reward), _run(env_id, scenario, False, 4, reward))
+
+
+@needs_kernels
+def test_trajectory_step_kernel_matches_the_numpy_step_when_the_state_diverges():
+    from uavgym.plants.quadrotor_6dof import QuadrotorParams
+
+    env_id = "uavgym/QuadrotorTrajectory-v0"
+    params = QuadrotorParams(thrust_max=1e300)
+    results = []
+    for use_kernel in (True, False):
+        env = gym.make(env_id, scenario="paper-nominal", params=params).unwrapped
+        env.batch.use_kernel = use_kernel
+        env.reset(seed=0)
+        for _ in range(5):
+            obs, reward, terminated, _, info = env.step(np.array([1.0, -1.0, 1.0, -1.0], np.float32))
+            if terminated:
+                break
+        assert terminated and reward == -100.0 and np.all(np.isfinite(obs))
+        results.append(info["termination"])
+    assert results[0] == results[1]
+
+
+@needs_kernels
+def test_trajectory_kernel_without_disturbance_matches_the_numpy_step():
+    from uavgym.scenarios.quadrotor_6dof import get_scenario
+
+    scenario = dataclasses.replace(get_scenario("randomized"), name="calm", disturbance=None)
+    env_id = "uavgym/QuadrotorTrajectory-v0"
+    _assert_close(_run(env_id, scenario, True, 4), _run(env_id, scenario, False, 4))
+
+
+@needs_kernels
+@pytest.mark.parametrize("scenario", sorted(DELAY_SCENARIOS))
+def test_delay_integrate_kernel_matches_the_numpy_step(scenario):
+    env_id = "uavgym/QuadrotorDelay-v0"
+    dim = DELAY_SCENARIOS[scenario].channels
+    _assert_close(_run(env_id, scenario, True, dim), _run(env_id, scenario, False, dim))
+
+
+@needs_kernels
+def test_delay_integrate_kernel_matches_the_numpy_integrator():
+    from uavgym.integrators import integrate_zoh
+    from uavgym.kernels import quadrotor_delay as kernel
+    from uavgym.plants import quadrotor_delay as plant
+
+    rng = np.random.default_rng(0)
+    n, p = 500, plant.QuadrotorParams()
+    x = np.concatenate([rng.uniform(-1.1, 1.1, (n, 3)), rng.uniform(-20, 20, (n, 3)), rng.uniform(-5, 5, (n, 2))], axis=1)
+    u = rng.uniform(p.input_low, p.input_high, (n, 4))
+    w = rng.normal(0.0, 0.05, (n, 4))
+    inertia = p.I * rng.uniform(0.8, 1.25, (n, 3))
+    mass = p.mass * rng.uniform(0.8, 1.25, n)
+    omega_r = plant.rotor_speed_sum(u, p)
+    expected = integrate_zoh(
+        lambda xx, tau: plant.quadrotor_derivatives(xx, u, w, inertia, mass, p.rotor_inertia, omega_r), x, 0.01, 2
+    )
+    out = np.empty_like(x)
+    kernel.integrate_quadrotor(x, u, w, inertia, mass, p.rotor_inertia * omega_r, 0.01, 2, out)
+    np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("scenario", ["paper", "paper-nominal"])
+def test_trajectory_fixed_start_sets_what_the_per_copy_draws_set(scenario):
+    from uavgym.envs.quadrotor_6dof import DEFAULT_REWARD, TrajectoryBatch
+    from uavgym.plants.quadrotor_6dof import QuadrotorParams
+    from uavgym.scenarios.quadrotor_6dof import get_scenario
+
+    fast = TrajectoryBatch(get_scenario(scenario), QuadrotorParams(), 5, DEFAULT_REWARD)
+    slow = TrajectoryBatch(get_scenario(scenario), QuadrotorParams(), 5, DEFAULT_REWARD)
+    assert fast._fixed_start is not None
+    slow._fixed_start = None
+    rows = np.array([0, 2, 3])
+    rngs = [np.random.default_rng(i) for i in rows]
+    states = [r.bit_generator.state for r in rngs]
+    fast.reset(rngs, rows)
+    slow.reset([np.random.default_rng(i) for i in rows], rows)
+    assert [r.bit_generator.state for r in rngs] == states  # nothing drawn
+    for name in ("x", "reference_params", "mass", "J", "t", "step_count", "last_input", "first"):
+        assert getattr(fast, name).tobytes() == getattr(slow, name).tobytes(), name
+    if fast.disturbance is not None:
+        assert fast.disturbance.params.tobytes() == slow.disturbance.params.tobytes()
+    assert TrajectoryBatch(get_scenario("randomized"), QuadrotorParams(), 2, DEFAULT_REWARD)._fixed_start is None
+
+
+@pytest.mark.parametrize("env_id", ["uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0"])
+def test_kept_observation_is_the_observation_of_the_measurement(env_id):
+    envs = gym.make_vec(env_id, num_envs=6, vectorization_mode="vector_entry_point")
+    envs.reset(seed=1)
+    batch = envs.unwrapped.batch
+    rng = np.random.default_rng(0)
+    for k in range(30):
+        envs.step(rng.uniform(-1, 1, (6,) + envs.single_action_space.shape).astype(np.float32))
+        if k % 7 == 3:
+            envs.reset(options={"reset_mask": np.array([True, False, True, False, False, True])})
+        kept = batch.current_observation()
+        direct = batch.observation(batch.measurement())
+        assert kept.tobytes() == direct.tobytes(), k

@@ -1,0 +1,209 @@
+"""Kernels of the 6-DOF trajectory env: the whole batch step of :class:`~uavgym.envs.quadrotor_6dof.TrajectoryBatch`.
+
+Numpy twin (the specification; ``tests/test_kernels_other_plants.py`` compares the two to 1e-12):
+:func:`step` is :meth:`uavgym.envs.quadrotor_6dof.TrajectoryBatch.step` (thrust saturation, rotor mapping,
+RK4 over :func:`uavgym.plants.quadrotor_6dof.derivatives` with the lumped disturbance
+:class:`~uavgym.effects.disturbances.PowerSinusoidSum` evaluated at each stage's time, termination code,
+truth, reward) plus :meth:`~uavgym.envs.quadrotor_6dof.TrajectoryBatch.observation` of the measurement after
+the step. It repeats its twin's arithmetic in the same order, one copy at a time (``sin^p`` is multiplied
+out, numpy calls ``pow``; the last bit may differ). Importing this module imports numba.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uavgym.kernels import njit
+
+
+@njit
+def disturbance(dist, i, t, amp, freq, phase, power, decay_amplitude, decay_time, out):
+    """d1..d6 of copy ``i`` at time ``t`` into ``out`` (6,): ``PowerSinusoidSum.evaluate``.
+
+    ``dist[i]`` rows: gain, frequency factor, phase shift per channel; ``amp``, ``freq``, ``phase``,
+    ``power`` the sum's terms.
+    """
+    decay = decay_amplitude * math.exp(-t / decay_time) * 1.0
+    for c in range(out.shape[0]):
+        s, d = dist[i, 1, c], dist[i, 2, c]
+        total = decay
+        last_arg, v = np.nan, 0.0
+        for j in range(amp.shape[0]):
+            arg = s * freq[j] * t + phase[j] + d
+            if arg != last_arg:  # terms with the same argument (paper 003: sin t and sin^3 t) share the sine
+                v = math.sin(arg)
+                last_arg = arg
+            vp = v
+            for _ in range(power[j] - 1):
+                vp = vp * v
+            total = total + amp[j] * vp
+        out[c] = dist[i, 0, c] * total
+
+
+@njit
+def derivatives(x, u1, u2, u3, u4, w, mass, ix, iy, iz, g, out):
+    """x_dot of one copy into ``out`` (12,): state ``x`` (12,), body inputs U1..U4, disturbance ``w`` (6,)."""
+    phi, theta, psi = x[3], x[4], x[5]
+    p, q, r = x[9], x[10], x[11]
+    for j in range(6):
+        out[j] = x[6 + j]
+    cp, ct, cy = math.cos(phi), math.cos(theta), math.cos(psi)
+    sp, st, sy = math.sin(phi), math.sin(theta), math.sin(psi)
+    a = u1 / mass
+    out[6] = a * (cp * st * cy + sp * sy) + w[0]
+    out[7] = a * (cp * st * sy - sp * cy) + w[1]
+    out[8] = (a * (cp * ct) - g) + w[2]
+    out[9] = (u2 / ix + (iy - iz) / ix * q * r) + w[3]
+    out[10] = (u3 / iy + (iz - ix) / iy * p * r) + w[4]
+    out[11] = (u4 / iz + (ix - iy) / iz * p * q) + w[5]
+
+
+@njit
+def wrap_angle(a):
+    """``(a + pi) % (2 pi) - pi`` (numpy's floor-mod, as Python's float ``%``)."""
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@njit
+def step(
+    x, command, center, half, arm, drag, mass, J, gravity,
+    dist, has_dist, amp, freq, phase, power, decay_amplitude, decay_time,
+    t0, t, ref_params, period, substeps,
+    max_tilt, max_rate, max_position_error, error_scale, log_error, effort, saturation, penalty,
+    obs_scale,
+    x_out, applied, saturated, body, code, reward, ref_out, error, d_now, obs,
+):
+    """One control period of every copy, as ``TrajectoryBatch.step`` and ``TrajectoryBatch.observation`` do it.
+
+    :param x: states (N, 12) at the start of the period
+    :param command: rotor-thrust commands (N, 4), N
+    :param center, half: middle and half-width of the thrust range per rotor (4,)
+    :param arm, drag: L and L_tau of the rotor mapping
+    :param mass, J: per-copy mass (N,) and inertia diagonals (N, 3)
+    :param dist: disturbance parameters (N, 3, 6); ``has_dist`` False when the scenario has none
+    :param amp, freq, phase, power, decay_amplitude, decay_time: the disturbance's terms
+    :param t0, t: times (N,) before and after the step
+    :param ref_params: reference parameters (N, 5, 4) (``RampSinusoid.evaluate``)
+    :param obs_scale: the observation's per-entry scales (18,) of its first 18 entries
+    Writes the new states, applied thrusts and saturation mask, body inputs U1..U4, the termination code
+    (0 running, 1 non-finite, 2 tilt, 3 rate, 4 far), the reward, the reference after the step (N, 3, 4),
+    the tracking error, the disturbance after the step and the float32 observation (N, 22).
+    """
+    n = x.shape[0]
+    h = period / substeps
+    half_h = 0.5 * h
+    sixth = h / 6.0
+    w0 = np.zeros(6)
+    w1 = np.zeros(6)
+    xs = np.empty(12)
+    xk = np.empty(12)
+    k1, k2, k3, k4 = np.empty(12), np.empty(12), np.empty(12), np.empty(12)
+    for i in range(n):
+        # actuator saturation about the middle of the range, rotor mapping
+        n_sat = 0
+        for j in range(4):
+            dev = command[i, j] - center[j]
+            lim = half[j]
+            clipped = dev
+            if clipped < -lim:
+                clipped = -lim
+            if clipped > lim:
+                clipped = lim
+            applied[i, j] = center[j] + clipped
+            saturated[i, j] = abs(dev) >= lim
+            n_sat += saturated[i, j]
+        F1, F2, F3, F4 = applied[i, 0], applied[i, 1], applied[i, 2], applied[i, 3]
+        u1 = F1 + F2 + F3 + F4
+        u2 = (F4 - F2) * arm
+        u3 = (F3 - F1) * arm
+        u4 = (F1 + F3 - F2 - F4) * drag
+        body[i, 0], body[i, 1], body[i, 2], body[i, 3] = u1, u2, u3, u4
+        m, ix, iy, iz = mass[i], J[i, 0], J[i, 1], J[i, 2]
+        # the plant over the period: RK4 sub-steps with the inputs held
+        for j in range(12):
+            xs[j] = x[i, j]
+        if has_dist:
+            disturbance(dist, i, t0[i] + 0.0, amp, freq, phase, power, decay_amplitude, decay_time, w0)
+        for k in range(substeps):
+            tau = k * h
+            if has_dist and k > 0 and tau != (k - 1) * h + h:
+                disturbance(dist, i, t0[i] + tau, amp, freq, phase, power, decay_amplitude, decay_time, w0)
+            derivatives(xs, u1, u2, u3, u4, w0, m, ix, iy, iz, gravity, k1)
+            if has_dist:
+                disturbance(dist, i, t0[i] + (tau + 0.5 * h), amp, freq, phase, power, decay_amplitude, decay_time, w1)
+            for j in range(12):
+                xk[j] = xs[j] + half_h * k1[j]
+            derivatives(xk, u1, u2, u3, u4, w1, m, ix, iy, iz, gravity, k2)
+            for j in range(12):
+                xk[j] = xs[j] + half_h * k2[j]
+            derivatives(xk, u1, u2, u3, u4, w1, m, ix, iy, iz, gravity, k3)
+            if has_dist:
+                disturbance(dist, i, t0[i] + (tau + h), amp, freq, phase, power, decay_amplitude, decay_time, w0)
+            for j in range(12):
+                xk[j] = xs[j] + h * k3[j]
+            derivatives(xk, u1, u2, u3, u4, w0, m, ix, iy, iz, gravity, k4)
+            for j in range(12):
+                xs[j] = xs[j] + sixth * (((k1[j] + 2.0 * k2[j]) + 2.0 * k3[j]) + k4[j])
+        finite = True
+        for j in range(12):
+            x_out[i, j] = xs[j]
+            finite = finite and math.isfinite(xs[j])
+        # the reference and the truth after the step
+        ti = t[i]
+        for c in range(4):
+            a, w, ph, off, v = ref_params[i, 0, c], ref_params[i, 1, c], ref_params[i, 2, c], ref_params[i, 3, c], ref_params[i, 4, c]
+            arg = w * ti + ph
+            s, co = math.sin(arg), math.cos(arg)
+            ref_out[i, 0, c] = off + v * ti + a * s
+            ref_out[i, 1, c] = v + a * w * co
+            ref_out[i, 2, c] = -a * w * w * s
+        for c in range(3):
+            error[i, c] = xs[c] - ref_out[i, 0, c]
+        error[i, 3] = wrap_angle(xs[5] - ref_out[i, 0, 3])
+        if has_dist:
+            if ti != t0[i] + ((substeps - 1) * h + h):  # else w0 holds d(t) already (the last stage's time)
+                disturbance(dist, i, ti, amp, freq, phase, power, decay_amplitude, decay_time, w0)
+            for c in range(6):
+                d_now[i, c] = w0[c]
+        else:
+            for c in range(6):
+                d_now[i, c] = 0.0
+        # termination code: 1 non-finite, else 2 tilt, else 3 rate, else 4 far from the reference
+        e0, e1, e2, e3 = error[i, 0], error[i, 1], error[i, 2], error[i, 3]
+        if not finite:
+            code[i] = 1
+        elif abs(xs[3]) > max_tilt or abs(xs[4]) > max_tilt:
+            code[i] = 2
+        elif abs(xs[9]) > max_rate or abs(xs[10]) > max_rate or abs(xs[11]) > max_rate:
+            code[i] = 3
+        elif not (math.sqrt((e0 * e0 + e1 * e1) + e2 * e2) <= max_position_error):
+            code[i] = 4
+        else:
+            code[i] = 0
+        # reward (TrackingReward on the error with non-finite entries as 0)
+        if code[i] > 0:
+            reward[i] = -penalty
+        else:
+            cost = (((e0 * e0 + e1 * e1) + e2 * e2) + e3 * e3) / (error_scale * error_scale)
+            if log_error:
+                cost = math.log1p(cost)
+            energy = 0.0
+            for j in range(4):
+                a = (applied[i, j] - center[j]) / half[j]
+                energy = energy + a * a
+            reward[i] = -((cost + effort * (energy / 4.0)) + saturation * (n_sat / 4.0))
+        # observation of the new measurement (see TrajectoryBatch.observation)
+        for c in range(3):
+            obs[i, c] = np.float32(error[i, c] / obs_scale[c])
+            obs[i, 3 + c] = np.float32((xs[6 + c] - ref_out[i, 1, c]) / obs_scale[3 + c])
+        obs[i, 6] = np.float32(xs[3] / obs_scale[6])
+        obs[i, 7] = np.float32(xs[4] / obs_scale[7])
+        obs[i, 8] = np.float32(error[i, 3] / obs_scale[8])
+        for c in range(3):
+            obs[i, 9 + c] = np.float32(xs[9 + c] / obs_scale[9 + c])
+            obs[i, 12 + c] = np.float32(ref_out[i, 1, c] / obs_scale[12 + c])
+            obs[i, 15 + c] = np.float32(ref_out[i, 2, c] / obs_scale[15 + c])
+        for j in range(4):
+            obs[i, 18 + j] = np.float32((applied[i, j] - center[j]) / half[j])
