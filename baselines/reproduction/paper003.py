@@ -305,6 +305,11 @@ DISCUSSION = """
 - **Window.** Table 1 over a whole run would include the 5.4 m initial z error (RMSE_z ~ 1 m, second
   table), two orders above the paper's 0.0498 m, so the paper's numbers must come from a window after
   convergence; we use t >= 2 T_c = 6 s.
+- **Rounding sensitivity.** The 6-DOF plant runs as a compiled kernel by default; with `UAVGYM_NUMBA=0`
+  (the numpy code the kernel is tested against, equal to 1e-12 per step) some rows change in the third
+  significant digit (NPBSSM's RMSE_z 0.0663 instead of 0.0643 m in our runs). Saturated rotor thrusts
+  and the sign-type terms of the sliding-mode laws amplify rounding differences of 1e-16 over the 20 s
+  closed loop; the ranking of the controllers is the same on both paths.
 """
 
 
