@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 
 from uavgym.control import ControlSpec, Measurement
+from uavgym.rewards import TrackingReward
 from uavgym.validation import check_action
 
 
@@ -26,13 +27,15 @@ class BatchEnv(gym.Env):
     """``reset``/``step`` of a single env over ``self.batch`` (one copy), set up by the plant's ``__init__``.
 
     A subclass sets ``self.batch``, ``self.scenario``, ``self.params``, the two spaces and the class
-    attribute ``termination_reasons`` (code -> text for ``info["termination"]``). Actions are checked
+    attributes ``termination_reasons`` (code -> text for ``info["termination"]``) and ``default_reward``
+    (the reward weights when the user gives none; ``train.py`` overrides fields of it). Actions are checked
     (:func:`uavgym.validation.check_action`) and mapped onto the physical input range by the control
     spec; a step that leaves the state non-finite returns the last finite observation.
     """
 
     metadata = {"render_modes": []}
     termination_reasons: Mapping[int, str]
+    default_reward: TrackingReward
     batch: Any
     measurement: Measurement | None = None
 
@@ -40,6 +43,14 @@ class BatchEnv(gym.Env):
     def _check_render_mode(render_mode: str | None) -> None:
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r} is not supported (this env has no renderer)")
+
+    def _reward(self, reward: TrackingReward | None) -> TrackingReward:
+        """``reward``, checked, or the env's :attr:`default_reward` when None."""
+        if reward is None:
+            return self.default_reward
+        if not isinstance(reward, TrackingReward):
+            raise TypeError(f"reward must be a TrackingReward, got {type(reward).__name__}")
+        return reward
 
     @property
     def control_spec(self) -> ControlSpec:

@@ -464,6 +464,7 @@ class QuadrotorTrajectoryEnv(BatchEnv):
     """
 
     termination_reasons = TERMINATION_REASONS
+    default_reward = DEFAULT_REWARD
 
     def __init__(
         self,
@@ -477,9 +478,7 @@ class QuadrotorTrajectoryEnv(BatchEnv):
         self.params = params if params is not None else plant.QuadrotorParams()
         if not isinstance(self.params, plant.QuadrotorParams):
             raise TypeError(f"params must be a QuadrotorParams, got {type(self.params).__name__}")
-        if reward is not None and not isinstance(reward, TrackingReward):
-            raise TypeError(f"reward must be a TrackingReward, got {type(reward).__name__}")
-        self.batch = TrajectoryBatch(self.scenario, self.params, 1, reward or DEFAULT_REWARD)
+        self.batch = TrajectoryBatch(self.scenario, self.params, 1, self._reward(reward))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
 

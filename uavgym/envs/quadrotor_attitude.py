@@ -456,7 +456,7 @@ class QuadrotorAttitudeEnv(BatchEnv):
         self.params = params if params is not None else plant.AttitudeParams()
         if not isinstance(self.params, plant.AttitudeParams):
             raise TypeError(f"params must be an AttitudeParams, got {type(self.params).__name__}")
-        self.batch = AttitudeBatch(self.scenario, self.params, 1, reward or self.default_reward)
+        self.batch = AttitudeBatch(self.scenario, self.params, 1, self._reward(reward))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
 

@@ -376,13 +376,14 @@ class QuadrotorDelayEnv(BatchEnv):
     """
 
     termination_reasons = TERMINATION_REASONS
+    default_reward = DEFAULT_REWARD
 
     def __init__(self, scenario: str | DelayScenario = "paper-hover", reward: TrackingReward | None = None,
                  render_mode: str | None = None) -> None:
         self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
         self.params = self.scenario.plant
-        self.batch = DelayBatch(self.scenario, 1, reward or DEFAULT_REWARD)
+        self.batch = DelayBatch(self.scenario, 1, self._reward(reward))
         m = self.scenario.channels
         self.action_space = spaces.Box(-1.0, 1.0, shape=(m,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.batch.observation_size,), dtype=np.float32)
