@@ -461,3 +461,16 @@ def test_trained_controller_refuses_a_model_of_the_wrong_kind():
         TrainedController(FakeModel(21), RunConfig(residual=False), spec)  # residual-sized model, pure config
     with pytest.raises(ValueError, match="residual"):
         TrainedController(FakeModel(18), RunConfig(residual=True), spec)
+
+
+@pytest.mark.parametrize("env_id", ["uavgym/QuadrotorAttitude-v0", "uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0"])
+def test_reward_overrides_reach_every_env(env_id):
+    from agents.training import make_env
+
+    config = RunConfig(env_id=env_id, residual=False, error_scale=0.123, error_shape="quadratic")
+    config.validate()  # fills in the env's default scenario
+    env = make_env(config)
+    weights = env.unwrapped.batch.reward_weights
+    assert (weights.error_scale, weights.error_shape) == (0.123, "quadratic")
+    assert weights.effort == env.unwrapped.default_reward.effort  # the other fields stay the env's
+    assert config.train_scenario == env.unwrapped.scenario.name
