@@ -44,6 +44,15 @@ class BatchEnv(gym.Env):
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r} is not supported (this env has no renderer)")
 
+    @staticmethod
+    def _params(params: Any, params_type: type) -> Any:
+        """``params``, checked to be a ``params_type``, or ``params_type()`` (the paper's values) when None."""
+        if params is None:
+            return params_type()
+        if not isinstance(params, params_type):
+            raise TypeError(f"params must be a {params_type.__name__}, got {type(params).__name__}")
+        return params
+
     def _reward(self, reward: TrackingReward | None) -> TrackingReward:
         """``reward``, checked, or the env's :attr:`default_reward` when None."""
         if reward is None:

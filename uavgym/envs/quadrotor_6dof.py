@@ -475,9 +475,7 @@ class QuadrotorTrajectoryEnv(BatchEnv):
     ) -> None:
         self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
-        self.params = params if params is not None else plant.QuadrotorParams()
-        if not isinstance(self.params, plant.QuadrotorParams):
-            raise TypeError(f"params must be a QuadrotorParams, got {type(self.params).__name__}")
+        self.params = self._params(params, plant.QuadrotorParams)
         self.batch = TrajectoryBatch(self.scenario, self.params, 1, self._reward(reward))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)

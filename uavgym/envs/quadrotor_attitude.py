@@ -453,9 +453,7 @@ class QuadrotorAttitudeEnv(BatchEnv):
     ) -> None:
         self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
-        self.params = params if params is not None else plant.AttitudeParams()
-        if not isinstance(self.params, plant.AttitudeParams):
-            raise TypeError(f"params must be an AttitudeParams, got {type(self.params).__name__}")
+        self.params = self._params(params, plant.AttitudeParams)
         self.batch = AttitudeBatch(self.scenario, self.params, 1, self._reward(reward))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)

@@ -26,7 +26,7 @@ Table-1 metrics (RMSE, SDTE) are computed over t >= that (our reading: the paper
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -186,14 +186,8 @@ SCENARIOS: dict[str, TrajectoryScenario] = {
             name="randomized",
             description="ours: random helix, initial state, disturbance gain/frequency/phase, mass and inertia x U(0.8, 1.2)",
             reference=PAPER_REFERENCE,
-            disturbance=PowerSinusoidSum(
-                amplitude=(0.5, 0.5, 0.5),
-                frequency=(1.0, 1.0, 1.0),
-                phase=(0.0, 0.0, np.pi / 2),
-                power=(1, 3, 3),
-                channels=6,
-                decay_amplitude=0.001,
-                decay_time=1.0,
+            disturbance=replace(
+                PAPER_DISTURBANCE,
                 gain_scale=(0.0, 1.5),
                 frequency_scale=(0.5, 2.0),
                 random_phase=True,

@@ -18,7 +18,7 @@ What is the paper's and what is ours:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -125,10 +125,8 @@ SCENARIOS: dict[str, AttitudeScenario] = {
             name="randomized",
             description="ours: random initial state, disturbance amplitude/frequency/phase, plant inertia x U(0.8, 1.2)",
             reference=PAPER_REFERENCE,
-            disturbance=SinusoidalDisturbance(
-                amplitude=(0.5, 0.3, 0.4),
-                frequency=(1.0, 0.5, 0.8),
-                phase=(0.0, np.pi / 2, 0.0),
+            disturbance=replace(
+                PAPER_DISTURBANCE,
                 amplitude_scale=(0.5, 1.3),
                 frequency_scale=(0.5, 1.5),
                 random_phase=True,
