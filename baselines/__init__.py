@@ -28,6 +28,19 @@ EXPERTS: dict[str, dict[str, str]] = {
         "pid": "baselines.quadrotor_delay:DelayPID",
         "satpd": "baselines.quadrotor_delay:SaturatedPD",
     },
+    "uavgym/SlungLoad-v0": {
+        "paper": "baselines.slung_load:CFOAntiSwing",
+        "eso": "baselines.slung_load:ESOAntiSwing",
+        "pid": "baselines.slung_load:SwingPID",
+        "nf": "baselines.slung_load:NFAntiSwing",
+        "wa": "baselines.slung_load:WAAntiSwing",
+        "wdo": "baselines.slung_load:WDOAntiSwing",
+    },
+    "uavgym/FixedWingAttitude-v0": {
+        "paper": "baselines.fixed_wing:ObserverBackstepping",
+        "backstepping": "baselines.fixed_wing:TraditionalBackstepping",
+        "pid": "baselines.fixed_wing:CascadedPID",
+    },
 }
 """Per env id: controller name -> ``"module:Class"``. ``"paper"`` is always the paper's expert."""
 

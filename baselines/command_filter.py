@@ -58,3 +58,35 @@ class FiniteTimeCommandFilter:
         self.x1 = self.x1 + dt * x1_dot
         self.x2 = self.x2 + dt * x2_dot
         return alpha, alpha_dot
+
+
+class FirstOrderCommandFilter:
+    """First-order command filter of command-filtered backstepping (Farrell, Polycarpou, Sharma, Dong,
+    IEEE TAC 54(6), 2009; paper 001's "epsilon_alpha alpha_dot + alpha = alpha_d, alpha(0) = alpha_d(0)"):
+
+        alpha_dot = (alpha_d - alpha) / epsilon_alpha
+
+    ``alpha_dot`` is the derivative the next backstepping step feeds forward. Discretised exactly at the
+    control period with alpha_d held over it: alpha_{k+1} = alpha_d + (alpha_k - alpha_d) e^{-dt/epsilon}.
+    Each copy starts on its first command (alpha = alpha_d, alpha_dot = 0).
+
+    :param time_constant: epsilon_alpha (s), > 0
+    :param shape: (N, m) state shape
+    """
+
+    def __init__(self, time_constant: float, shape: tuple[int, int]) -> None:
+        if not (np.isfinite(time_constant) and time_constant > 0):
+            raise ValueError(f"time_constant must be > 0 s, got {time_constant!r}")
+        self.time_constant = float(time_constant)
+        self.alpha = np.zeros(shape)
+
+    def start(self, rows: np.ndarray, command: np.ndarray) -> None:
+        """Initialise copies ``rows`` (bool mask) on their current command."""
+        self.alpha[rows] = command[rows]
+
+    def step(self, dt: float, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Output ``alpha`` and its rate ``alpha_dot`` now, then advance the state by ``dt``."""
+        alpha = self.alpha.copy()
+        alpha_dot = (command - alpha) / self.time_constant
+        self.alpha = command + (alpha - command) * np.exp(-dt / self.time_constant)
+        return alpha, alpha_dot

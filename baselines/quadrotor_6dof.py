@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from baselines.command_filter import signed_power
-from uavgym.control import ControlSpec, Measurement
+from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.effects.saturation import saturate
 from uavgym.envs.quadrotor_6dof import wrap_angle
 from uavgym.plants.quadrotor_6dof import QuadrotorParams, accelerations, gyroscopic_terms, inputs_to_thrusts, thrusts_to_inputs
@@ -224,7 +224,7 @@ class DualLoopController:
         self.command_filter = AttitudeCommandFilter(self.filter_omega, (self.num_envs, 2))
         self.observer = PredefinedTimeDisturbanceObserver(self.observer_gains(), (self.num_envs, 6)) \
             if self.uses_observer else None
-        self._fresh = np.ones(self.num_envs, dtype=bool)
+        self._restarts = Restarts(self.num_envs)
         self.last_attitude_command = np.zeros((self.num_envs, 3))
         self.envelope = acceleration_envelope(self.model)
 
@@ -245,13 +245,12 @@ class DualLoopController:
 
     def reset(self, seed: int | None = None, mask: np.ndarray | None = None) -> None:
         """Restart the channel laws, filter and observer of all copies (or of ``mask``)."""
-        self._fresh[:] = True if mask is None else (self._fresh | np.asarray(mask, dtype=bool))
+        self._restarts.request(mask)
 
     def act(self, m: Measurement) -> np.ndarray:
         p, dt = self.model, self.spec.dt
         y, ref = m.y, m.reference
-        start = self._fresh | m.first
-        self._fresh[:] = False
+        start = self._restarts.take(m.first)
 
         d_hat = np.zeros((self.num_envs, 6))
         if self.observer is not None:

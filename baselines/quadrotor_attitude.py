@@ -13,7 +13,7 @@ import numpy as np
 
 from baselines.command_filter import FiniteTimeCommandFilter, signed_power
 from baselines.observers import MomentumDisturbanceObserver
-from uavgym.control import ControlSpec, Measurement
+from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.kernels import enabled as kernels_enabled
 from uavgym.plants.quadrotor_attitude import (
     AttitudeParams,
@@ -114,7 +114,7 @@ class FiniteTimeBackstepping:
         self.filter = FiniteTimeCommandFilter(g.rho1, g.rho2, g.virtual_limit, shape)
         self.kappa1 = np.zeros(shape)
         self.kappa2 = np.zeros(shape)
-        self._fresh = np.ones(num_envs, dtype=bool)
+        self._restarts = Restarts(num_envs)
         self.use_kernel = self._kernel_law() is not None and kernels_enabled()
         """Run :func:`baselines.kernels.backstepping_act` instead of the numpy code below (same arithmetic, to
         ~1e-15 per call; see :mod:`baselines.kernels`). On when numba is usable and ``UAVGYM_NUMBA`` is not
@@ -132,7 +132,7 @@ class FiniteTimeBackstepping:
 
     def reset(self, seed: int | None = None, mask: np.ndarray | None = None) -> None:
         """Restart the observer, filter and compensation signals of all copies (or of ``mask``)."""
-        self._fresh[:] = True if mask is None else (self._fresh | np.asarray(mask, dtype=bool))
+        self._restarts.request(mask)
 
     def _virtual_law(self, Winv: np.ndarray, z1: np.ndarray, ref_rate: np.ndarray) -> np.ndarray:
         g = self.gains
@@ -183,7 +183,7 @@ class FiniteTimeBackstepping:
                              f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
         estimate, tau = np.empty(shape), np.empty(shape)
         kernel(
-            m.y, m.reference, m.last_input, m.first, self._fresh, J, params, law, has_limit,
+            m.y, m.reference, m.last_input, m.first, self._restarts.pending, J, params, law, has_limit,
             obs.h_hat, obs.integral, obs.estimate, obs._innovation, obs._rate, filt.x1, filt.x2,
             self.kappa1, self.kappa2, estimate, tau,
         )
@@ -195,7 +195,7 @@ class FiniteTimeBackstepping:
             return self._act_kernel(m)
         g, dt, J = self.gains, self.spec.dt, self.J
         attitude, omega = m.y[:, :3], m.y[:, 3:]
-        start = self._fresh | m.first
+        start = self._restarts.take(m.first)
         any_start = bool(start.any())
         running = ~start
         W = euler_rate_matrix(attitude)
@@ -213,7 +213,6 @@ class FiniteTimeBackstepping:
         if any_start:
             self.filter.start(start, alpha_d)
         alpha, alpha_dot = self.filter.step(dt, alpha_d)
-        self._fresh[:] = False
 
         z2 = omega - alpha
         gamma2 = z2 - self.kappa2
@@ -306,17 +305,16 @@ class CascadedPID:
         self.limit = np.asarray(spec.input_high)
         self.angle_integral = np.zeros((num_envs, 3))
         self.rate_integral = np.zeros((num_envs, 3))
-        self._fresh = np.ones(num_envs, dtype=bool)
+        self._restarts = Restarts(num_envs)
 
     def reset(self, seed: int | None = None, mask: np.ndarray | None = None) -> None:
-        self._fresh[:] = True if mask is None else (self._fresh | np.asarray(mask, dtype=bool))
+        self._restarts.request(mask)
 
     def act(self, m: Measurement) -> np.ndarray:
         g, dt = self.gains, self.spec.dt
-        start = self._fresh | m.first
+        start = self._restarts.take(m.first)
         self.angle_integral[start] = 0.0
         self.rate_integral[start] = 0.0
-        self._fresh[:] = False
         attitude, omega = m.y[:, :3], m.y[:, 3:]
         angle_error = m.reference[:, 0] - attitude
         euler_rate = m.reference[:, 1] + g.angle_p * angle_error + g.angle_i * self.angle_integral

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavgym.control import ControlSpec, Measurement
+from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.effects.delay import DelayLine, delay_steps
 from uavgym.effects.saturation import saturate
 from uavgym.scenarios.quadrotor_delay import DelayModel
@@ -130,16 +130,12 @@ class _AxisController:
         self.rate_idx = np.asarray(model.rate_index)
         self.thrust = model.thrust_channel
         self.tilt = np.ones(num_envs)  # cos(phi) cos(theta) used for the last thrust command
-        self._fresh = np.ones(num_envs, dtype=bool)
+        self._restarts = Restarts(num_envs)
 
     def reset(self, seed: int | None = None, mask: np.ndarray | None = None) -> None:
         """Restart all copies (or those where ``mask`` is True) at their next measurement."""
-        self._fresh[:] = True if mask is None else (self._fresh | np.asarray(mask, dtype=bool))
+        self._restarts.request(mask)
 
-    def _starting(self, m: Measurement) -> np.ndarray:
-        start = self._fresh | m.first
-        self._fresh[:] = False
-        return start
 
     def _blocks(self, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
         return m.y[:, self.pos_idx], m.y[:, self.rate_idx]
@@ -233,7 +229,7 @@ class PredictorUDE(_AxisController):
         return -self.u_w
 
     def act(self, m: Measurement) -> np.ndarray:
-        start = self._starting(m)
+        start = self._restarts.take(m.first)
         pos, vel = self._blocks(m)
         # predictor (Sec. III-C): record u_{k-1}, then predict d1 periods past "now"
         self.predictor.push(self._linear_of(np.asarray(m.last_input, dtype=float)))
@@ -322,7 +318,7 @@ class DelayPID(_AxisController):
         self.lowpass = np.zeros((n, self.m))
 
     def act(self, m: Measurement) -> np.ndarray:
-        start = self._starting(m)
+        start = self._restarts.take(m.first)
         pos, _ = self._blocks(m)
         r = m.reference[:, 0]
         rows = np.nonzero(start)[0]
@@ -373,7 +369,7 @@ class SaturatedPD(_AxisController):
         self.kp, self.kd = wc**2, 2.0 * wc
 
     def act(self, m: Measurement) -> np.ndarray:
-        self._starting(m)
+        self._restarts.take(m.first)
         pos, vel = self._blocks(m)
         e = pos - m.reference[:, 0]
         e_dot = vel - m.reference[:, 1]

@@ -48,8 +48,10 @@ from uavgym import kernels  # noqa: E402
 
 ENV_ID = "uavgym/QuadrotorAttitude-v0"
 RESIDUAL_ID = "uavgym/QuadrotorAttitude-Residual-v0"
-OTHER_IDS = ("uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0")
-"""The other plants (compiled kernels: the 6-DOF step, the delay plant's RK4): single env and vector env at N = 256 and 4096."""
+OTHER_IDS = ("uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0", "uavgym/SlungLoad-v0",
+             "uavgym/FixedWingAttitude-v0")
+"""The other plants (compiled kernels: the 6-DOF step, the delay, slung-load and fixed-wing RK4): single env and
+vector env at N = 256 and 4096."""
 SIZES = (1, 16, 256, 4096, 16384)
 
 

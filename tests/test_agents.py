@@ -463,7 +463,8 @@ def test_trained_controller_refuses_a_model_of_the_wrong_kind():
         TrainedController(FakeModel(18), RunConfig(residual=True), spec)
 
 
-@pytest.mark.parametrize("env_id", ["uavgym/QuadrotorAttitude-v0", "uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0"])
+@pytest.mark.parametrize("env_id", ["uavgym/QuadrotorAttitude-v0", "uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0",
+                                    "uavgym/SlungLoad-v0", "uavgym/FixedWingAttitude-v0"])
 def test_reward_overrides_reach_every_env(env_id):
     from agents.training import make_env
 

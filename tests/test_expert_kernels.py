@@ -42,7 +42,7 @@ def state(c):
     o, f = c.observer, c.filter
     return dict(
         h_hat=o.h_hat, integral=o.integral, estimate=o.estimate, innovation=o._innovation, rate=o._rate,
-        x1=f.x1, x2=f.x2, kappa1=c.kappa1, kappa2=c.kappa2, fresh=c._fresh,
+        x1=f.x1, x2=f.x2, kappa1=c.kappa1, kappa2=c.kappa2, fresh=c._restarts.pending,
     )
 
 

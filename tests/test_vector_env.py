@@ -451,3 +451,21 @@ def test_delay_vector_env_matches_sync_vector_env(env_id, mode):
 
     short = dataclasses.replace(delay_scenario("randomized"), name="short-randomized", duration=0.2)
     assert _compare_with_sync(env_id, mode, steps=45, scenario=short) >= 2
+
+
+@pytest.mark.parametrize("env_id", ["uavgym/SlungLoad-v0", "uavgym/SlungLoad-Residual-v0"])
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_slung_load_vector_env_matches_sync_vector_env(env_id, mode):
+    from uavgym.scenarios.slung_load import get_scenario as slung_load_scenario
+
+    short = dataclasses.replace(slung_load_scenario("randomized"), name="short-randomized", duration=0.2)
+    assert _compare_with_sync(env_id, mode, steps=45, scenario=short) >= 2
+
+
+@pytest.mark.parametrize("env_id", ["uavgym/FixedWingAttitude-v0", "uavgym/FixedWingAttitude-Residual-v0"])
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_fixed_wing_vector_env_matches_sync_vector_env(env_id, mode):
+    from uavgym.scenarios.fixed_wing import get_scenario as fixed_wing_scenario
+
+    short = dataclasses.replace(fixed_wing_scenario("randomized"), name="short-randomized", duration=0.2)
+    assert _compare_with_sync(env_id, mode, steps=45, scenario=short) >= 2

@@ -10,6 +10,11 @@ Env ids:
 - ``uavgym/QuadrotorTrajectory-v0``: quadrotor 6-DOF trajectory tracking under lumped disturbances (paper 003)
 - ``uavgym/QuadrotorTrajectory-Residual-v0``: the same with the NPBSSM expert in the loop; the agent's
   action is a bounded correction of its rotor thrusts
+- ``uavgym/FixedWingAttitude-v0``: fixed-wing attitude under gusts, sensor faults and input/output
+  saturation (paper 001)
+- ``uavgym/FixedWingAttitude-Residual-v0``: the same with the paper's observer-based backstepping in the loop
+- ``uavgym/SlungLoad-v0``: quadrotor slung-load transport with a force-vector input and anti-swing (paper 004)
+- ``uavgym/SlungLoad-Residual-v0``: the same with the CFO + finite-time energy anti-swing expert in the loop
 """
 
 from gymnasium.envs.registration import register, registry
@@ -72,5 +77,41 @@ _register(
     kwargs={
         "env_id": "uavgym/QuadrotorDelay-v0",
         "expert": "baselines.quadrotor_delay:PredictorUDE",
+    },
+)
+
+# ``uavgym/SlungLoad-v0``: quadrotor slung-load system, position loop with the force U1 (paper 004); the
+# residual variant runs the paper's CFO + finite-time energy-based anti-swing controller as its expert.
+_register(
+    "uavgym/SlungLoad-v0",
+    entry_point="uavgym.envs.slung_load:SlungLoadEnv",
+    vector_entry_point="uavgym.vector.slung_load:SlungLoadVectorEnv",
+)
+
+_register(
+    "uavgym/SlungLoad-Residual-v0",
+    entry_point="uavgym.wrappers.residual:make_residual_env",
+    vector_entry_point="uavgym.vector.residual:make_residual_vector_env",
+    kwargs={
+        "env_id": "uavgym/SlungLoad-v0",
+        "expert": "baselines.slung_load:CFOAntiSwing",
+    },
+)
+
+# ``uavgym/FixedWingAttitude-v0``: fixed-wing attitude under gusts, sensor faults and I/O saturation (paper
+# 001); the residual variant runs the paper's observer-based anti-saturation backstepping as its expert.
+_register(
+    "uavgym/FixedWingAttitude-v0",
+    entry_point="uavgym.envs.fixed_wing:FixedWingAttitudeEnv",
+    vector_entry_point="uavgym.vector.fixed_wing:FixedWingAttitudeVectorEnv",
+)
+
+_register(
+    "uavgym/FixedWingAttitude-Residual-v0",
+    entry_point="uavgym.wrappers.residual:make_residual_env",
+    vector_entry_point="uavgym.vector.residual:make_residual_vector_env",
+    kwargs={
+        "env_id": "uavgym/FixedWingAttitude-v0",
+        "expert": "baselines.fixed_wing:ObserverBackstepping",
     },
 )

@@ -91,6 +91,29 @@ class Controller(Protocol):
         """Physical input of shape (N, n_u) for the N copies in ``measurement`` (before saturation)."""
 
 
+class Restarts:
+    """Which copies of a batch-first controller start over at their next measurement: those named by the
+    controller's ``reset`` (all copies at construction) and those whose measurement says ``first`` (a vector
+    env's autoreset). The one place that rule lives; every controller in ``baselines`` holds one.
+
+    :param num_envs: copies
+    """
+
+    def __init__(self, num_envs: int) -> None:
+        self.pending = np.ones(num_envs, dtype=bool)
+        """Copies reset since the last :meth:`take` (N,); a compiled controller may read and clear it."""
+
+    def request(self, mask: np.ndarray | None = None) -> None:
+        """Mark all copies (or those where ``mask`` (N,) is True) to start over at the next measurement."""
+        self.pending[:] = True if mask is None else (self.pending | np.asarray(mask, dtype=bool))
+
+    def take(self, first: np.ndarray) -> np.ndarray:
+        """The copies that start at this measurement (N,) bool (pending or ``first``); clears the pending ones."""
+        start = self.pending | first
+        self.pending[:] = False
+        return start
+
+
 ControllerFactory = Callable[[ControlSpec, int], Controller]
 """``factory(spec, num_envs) -> Controller``: how controllers are named and built."""
 

@@ -145,3 +145,17 @@ def sdte(e: np.ndarray) -> float:
         raise ValueError(f"SDTE takes position errors of shape (T, 3) with T >= 1, got {e.shape}")
     T = np.sqrt(np.sum(e**2, axis=1))
     return float(np.sqrt(np.mean((T - np.mean(T)) ** 2)))
+
+
+def peak_swing_angle(alpha: np.ndarray, beta: np.ndarray) -> float:
+    """The largest angle (rad) between a suspended load's cable and the downward vertical over a record:
+    max_k arccos(cos(alpha_k) cos(beta_k)) for the swing angles of q = [s_a c_b, s_b, -c_a c_b] (paper 004,
+    eq. 2); 0 for a load hanging straight down throughout.
+
+    :param alpha: in-plane swing angle (rad), shape (T,)
+    :param beta: out-of-plane swing angle (rad), shape (T,)
+    """
+    c = np.cos(np.asarray(alpha, dtype=float)) * np.cos(np.asarray(beta, dtype=float))
+    if c.size == 0:
+        raise ValueError("peak_swing_angle needs at least one sample")
+    return float(np.max(np.arccos(np.clip(c, -1.0, 1.0))))

@@ -171,3 +171,33 @@ class SquareWave:
     def scale(self) -> np.ndarray:
         """Size of the commanded motion per channel (the amplitude)."""
         return np.abs(np.asarray(self.amplitude, dtype=float))
+
+
+@dataclass(frozen=True)
+class ErfReference:
+    """r_i(t) = A_i erf(k_i t): a smooth step from 0 to A_i (paper 001: chi1d = [erf(0.5 t), 10 erf(0.4 t),
+    15 erf(0.5 t)] deg, i.e. A = (1, 10, 15) deg in rad, k = (0.5, 0.4, 0.5) 1/s), with
+    r' = A k (2 / sqrt(pi)) exp(-k^2 t^2) and r'' = -2 k^2 t r'.
+    """
+
+    amplitude: tuple[float, ...]
+    rate: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.rate) != len(self.amplitude):
+            raise ValueError("amplitude and rate must have one entry per channel")
+        if np.any(~(np.asarray(self.rate, dtype=float) > 0)):
+            raise ValueError(f"rate must be > 0 (1/s), got {self.rate!r}")
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        from scipy.special import erf
+
+        a = np.asarray(self.amplitude, dtype=float)
+        k = np.asarray(self.rate, dtype=float)
+        kt = k * t[:, None]
+        d1 = a * k * (2.0 / np.sqrt(np.pi)) * np.exp(-kt**2)
+        return np.stack([a * erf(kt), d1, -2.0 * k * kt * d1], axis=1)
+
+    def scale(self) -> np.ndarray:
+        """Size of the commanded motion per channel (the final value)."""
+        return np.abs(np.asarray(self.amplitude, dtype=float))

@@ -20,8 +20,10 @@ PAPERS: dict[str, tuple[str, str]] = {
         "baselines.reproduction.paper000",
         "quadrotor attitude: finite-time command-filtered backstepping with virtual-control-law saturation",
     ),
+    "001": ("baselines.reproduction.paper001", "fixed-wing attitude under gusts, sensor faults and I/O saturation"),
     "002": ("baselines.reproduction.paper002", "quadrotor with input/output delay: predictor + UDE"),
     "003": ("baselines.reproduction.paper003", "quadrotor 6-DOF trajectory tracking: NPBSSM and four rivals"),
+    "004": ("baselines.reproduction.paper004", "quadrotor slung load: CFO + finite-time energy-based anti-swing control"),
 }
 """Paper number (three digits) -> (module with a ``run`` function, one-line title)."""
 

@@ -44,7 +44,7 @@ from gymnasium.utils import seeding
 
 from baselines.quadrotor_delay import DelayPID, OriginalUDE, PredictorUDE, SaturatedPD, reference_model_response
 from baselines.reproduction.report import (
-    FigureWriter, Table, claim, claims_table, jsonable, lower, markdown_section, run_paper, text_section,
+    FigureWriter, Table, claim, claims_table, lower, markdown_section, results_json, run_paper, text_section,
 )
 from uavgym import metrics
 from uavgym.effects.delay import TimeDelay
@@ -511,8 +511,7 @@ def markdown_report(res: dict[str, Any]) -> str:
 
 
 def json_report(res: dict[str, Any]) -> dict[str, Any]:
-    body = {k: v for k, v in res.items() if k != "runs"}
-    return jsonable({"paper": PAPER, "title": TITLE, **body})
+    return results_json(PAPER, TITLE, res)
 
 
 def plot(res: dict[str, Any], plot_dir: str | os.PathLike[str]) -> list[str]:

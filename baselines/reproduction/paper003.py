@@ -235,7 +235,7 @@ def tables(res: Results) -> list[Table]:
                    for c in COLUMNS)],
     )
     whole = Table(
-        f"Paper 003, the same runs over the whole episode (t >= 0, including the initial 5.4 m z error)",
+        "Paper 003, the same runs over the whole episode (t >= 0, including the initial 5.4 m z error)",
         ["Controller"] + [COLUMN_LABELS[c] for c in COLUMNS],
         [[LABELS[n]] + [_v(res.whole_run[n][c]) for c in COLUMNS] for n in CONTROLLERS],
     )

@@ -140,6 +140,12 @@ def jsonable(x: Any) -> Any:
     return x
 
 
+def results_json(paper: str, title: str, res: dict[str, Any], **extra: Any) -> dict[str, Any]:
+    """The JSON document of a results dict: its entries but the raw ``runs`` (trajectories), under the paper
+    number, its title and any ``extra`` keys, made :func:`jsonable`."""
+    return jsonable({"paper": paper, "title": title, **extra, **{k: v for k, v in res.items() if k != "runs"}})
+
+
 # ----------------------------------------------------------------------------------------------------------
 # report layout
 

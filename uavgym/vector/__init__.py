@@ -6,6 +6,8 @@
 - :class:`~uavgym.vector.quadrotor_attitude.QuadrotorAttitudeVectorEnv`: ``uavgym/QuadrotorAttitude-v0``;
 - :class:`~uavgym.vector.quadrotor_6dof.QuadrotorTrajectoryVectorEnv`: ``uavgym/QuadrotorTrajectory-v0``;
 - :class:`~uavgym.vector.quadrotor_delay.QuadrotorDelayVectorEnv`: ``uavgym/QuadrotorDelay-v0``;
+- :class:`~uavgym.vector.slung_load.SlungLoadVectorEnv`: ``uavgym/SlungLoad-v0``;
+- :class:`~uavgym.vector.fixed_wing.FixedWingAttitudeVectorEnv`: ``uavgym/FixedWingAttitude-v0``;
 - :class:`~uavgym.vector.residual.ResidualVectorEnv`: the residual wrapper's semantics on a vector env, with
   one batch-first expert for all copies;
 - :class:`uavgym.vector.sb3.SB3VecEnv` (import it from there; it imports stable-baselines3): the adapter
@@ -15,17 +17,21 @@
 """
 
 from uavgym.vector.base import BatchVectorEnv, PlantVectorEnv
+from uavgym.vector.fixed_wing import FixedWingAttitudeVectorEnv
 from uavgym.vector.quadrotor_6dof import QuadrotorTrajectoryVectorEnv
 from uavgym.vector.quadrotor_attitude import QuadrotorAttitudeVectorEnv
 from uavgym.vector.quadrotor_delay import QuadrotorDelayVectorEnv
 from uavgym.vector.residual import ResidualVectorEnv, make_residual_vector_env
+from uavgym.vector.slung_load import SlungLoadVectorEnv
 
 __all__ = [
     "BatchVectorEnv",
+    "FixedWingAttitudeVectorEnv",
     "PlantVectorEnv",
     "QuadrotorAttitudeVectorEnv",
     "QuadrotorDelayVectorEnv",
     "QuadrotorTrajectoryVectorEnv",
     "ResidualVectorEnv",
+    "SlungLoadVectorEnv",
     "make_residual_vector_env",
 ]

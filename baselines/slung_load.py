@@ -1,0 +1,298 @@
+"""Controllers for ``uavgym/SlungLoad-v0`` (paper 004): the CFO + finite-time energy-based anti-swing expert
+and its rivals.
+
+Paper: Yu, Li, Yan, Fang, Zhang, Cheng, "Robust finite-time anti-swing control for quadrotor slung-load
+system based on compensation function observer", PLOS ONE 2026 (seed ``004_0eec8576313fab8b.txt``;
+RECOVERED.md section 1). The paper's equations were lost; what is implemented is RECOVERED.md's
+reconstruction with the choices marked below.
+
+All controllers see the :class:`uavgym.control.Measurement` (the 10-entry state, the reference p_Qd with two
+derivatives, the input applied over the last period) and the nominal plant
+(:class:`~uavgym.plants.slung_load.SlungLoadParams`, ``spec.model``); they are batch-first.
+
+**Control law (49)** (RECOVERED.md 1.8 [P]: the paper's exact (49) is not recoverable; this keeps its
+ingredients: finite-time position and velocity feedback, disturbance compensation by the observer, a swing
+term, a regularising epsilon)::
+
+    U1 = (m_Q + m_L) (g e3 + p_Qd'') - d_hat - K_p sig^r(e1) - K_d sig^rv(e_v) + K_s rho + K_sv rho'
+
+- (m_Q + m_L) p_Qd'': **our** feed-forward of the reference acceleration (zero for the paper's set point;
+  without it a trajectory is tracked with an error of about (m_Q + m_L) |p_Qd''| / K_p);
+- e1 = p_Q - p_Qd, e_v = V_Q - p_Qd' (25)-(26); sig^r(x) = x (|x| + eps)^(r - 1) elementwise, eps = 1e-4
+  (RECOVERED.md 1.8; sig^1 is the identity);
+- r = 0.9 (paper); rv = r by default, one power on the position and the velocity term (RECOVERED.md 1.8);
+- gains **ours**: K_p = 2 N/m and K_d = 3 N s/m *at a reference error* e_ref = 0.05 m, i.e. the
+  finite-time gain is K e_ref^(1 - r), so the finite-time and linear ("NF") laws exert the same force at
+  5 cm, the finite-time one less above it and more below it (RECOVERED.md 1.8 matched them at 1 m, where
+  the finite-time law was no faster than NF; ``uavgym reproduce 004``, table (d), compares the tunings);
+  K_s = 2 N/m, K_sv = 3 N s/m (RECOVERED.md 1.8);
+- rho = l (q + e3) is the payload's displacement from hanging straight down and rho' = l J_s [alpha', beta']
+  (36): the +K_s rho term moves the quadrotor toward the payload, which takes energy out of the swing;
+- d_hat: the observer's force-level disturbance, the first three rows of R(n) z3_hat (RECOVERED.md 1.8).
+
+**The paper's energy constants.** S_Q = 0.011, S_L = 26 weight the energy function (41)
+E = S_Q f_Q + S_L E_L, and k5 = S_L m_L l appears in (49). How they enter (49) is lost with the
+equation; in our law they set no gain (K_sv = k5 = S_L m_L l = 5.2 N s/m would be one reading; we keep
+RECOVERED.md 1.8's K_sv = 3 N s/m). The controllers report E(t) (:attr:`EnergyAntiSwing.energy`, with the
+velocity error of (42)-(45)) so the reproduction can check that it decays.
+
+**Observers** (:mod:`baselines.observers`): the CFO (15) with the three gain groups of Fig. 10
+(:data:`CFO_GROUPS`; eta1 = 0.1, eta2 = 2 from a public re-implementation, RECOVERED.md 1.5, not confirmed
+to be the paper's), or the linear ESO with omega_o = 20 rad/s (RECOVERED.md 1.6). Both estimate
+z3 = R^-1 d_bar over the 5 coordinates with the nominal model; the model rate is
+R^-1 (F - C n' - G) = :func:`uavgym.plants.slung_load.derivatives` with d = 0.
+
+- :class:`CFOAntiSwing` (``paper``): CFO + the finite-time energy anti-swing law.
+- :class:`ESOAntiSwing` (``eso``): the same law with the ESO.
+- :class:`NFAntiSwing` (``nf``): the same without the finite-time powers (r = 1).
+- :class:`WAAntiSwing` (``wa``): without the anti-swing term (K_s = K_sv = 0).
+- :class:`WDOAntiSwing` (``wdo``): without disturbance compensation (d_hat = 0, no observer).
+- :class:`SwingPID` (``pid``): position PID plus swing PID (Sec. 4's PID).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from baselines.observers import CompensationFunctionObserver, ExtendedStateObserver
+from uavgym.control import ControlSpec, Measurement, Restarts
+from uavgym.plants import slung_load as plant
+
+CFO_GROUPS: dict[str, dict[str, float]] = {
+    "G1": {"n1": 2.0, "n2": 20.0, "eta1": 0.1, "eta2": 2.0},
+    "G2": {"n1": 0.2, "n2": 2.0, "eta1": 0.1, "eta2": 2.0},
+    "G3": {"n1": 0.2, "n2": 0.2, "eta1": 0.1, "eta2": 2.0},
+}
+"""Fig. 10's CFO gain groups: N1 = n1 I5, N2 = n2 I5 (paper); eta1, eta2 (RECOVERED.md 1.5, unconfirmed)."""
+
+ESO_BANDWIDTH = 20.0
+"""omega_o (rad/s) of the comparison ESO: Ns = (60, 1200, 8000) (RECOVERED.md 1.6, ours)."""
+
+EPSILON = 1e-4
+"""eps of the regularised signed power (m or m/s; RECOVERED.md 1.8)."""
+
+E3 = np.array([0.0, 0.0, 1.0])
+
+
+def sig(x: np.ndarray, r: float, eps: float = EPSILON) -> np.ndarray:
+    """x (|x| + eps)^(r - 1): the signed power |x|^r sign(x) regularised at 0 (exactly x for r = 1)."""
+    if r == 1.0:
+        return x
+    return x * (np.abs(x) + eps) ** (r - 1.0)
+
+
+def _check_model(spec: ControlSpec, name: str) -> plant.SlungLoadParams:
+    if not isinstance(spec.model, plant.SlungLoadParams):
+        raise TypeError(
+            f"{name} controls uavgym/SlungLoad-v0 (a SlungLoadParams model); got {type(spec.model).__name__}"
+        )
+    return spec.model
+
+
+def model_rate(y: np.ndarray, u: np.ndarray, p: plant.SlungLoadParams) -> np.ndarray:
+    """R^-1 (F - C n' - G) (N, 5) of the nominal model at state y (N, 10) under the force u (N, 3)."""
+    return plant.derivatives(y, u, np.zeros_like(u), p.quad_mass, p.load_mass, p.cable_length, p.gravity)[:, 5:]
+
+
+def swing_offset(y: np.ndarray, cable_length: float) -> tuple[np.ndarray, np.ndarray]:
+    """(rho, rho') = (l (q + e3), l J_s [alpha', beta']) (N, 3) each: the payload's offset from hanging
+    straight down and its rate."""
+    q = plant.cable_direction(y[:, 3], y[:, 4])
+    J = plant.swing_jacobian(y[:, 3], y[:, 4])
+    return cable_length * (q + E3), cable_length * np.einsum("nij,nj->ni", J, y[:, 8:10])
+
+
+class EnergyAntiSwing:
+    """The law (49) (module docstring) with a disturbance observer; the rivals are this class with other
+    settings.
+
+    :param spec: the env's control spec (``model`` a :class:`SlungLoadParams`)
+    :param num_envs: copies
+    :param observer: ``"cfo"``, ``"eso"`` or None (no disturbance compensation)
+    :param group: CFO gain group, ``"G1"`` (default), ``"G2"`` or ``"G3"`` (:data:`CFO_GROUPS`)
+    :param r: finite-time power of the position term (paper: 0.9; 1 = linear)
+    :param velocity_power: power of the velocity term; None = r (one power, as in RECOVERED.md 1.8). The
+        homogeneous pair 2 r / (1 + r) (Bhat & Bernstein, MCSS 17, 2005) is an alternative that table (d)
+        of the reproduction compares
+    :param kp: position gain (N/m) at the reference error ``e_ref``
+    :param kd: velocity gain (N s/m) at ``e_ref`` (read in m/s)
+    :param e_ref: the error (m) at which the finite-time terms equal the linear ones
+    :param ks: swing-offset gain K_s (N/m)
+    :param ksv: swing-rate gain K_sv (N s/m)
+    :param observer_start: ``"measured"`` (observer states start at the measurement, the default) or
+        ``"zero"`` (they start at zero: the initial-state error that shows an observer's peaking)
+    :param energy_weights: (S_Q, S_L) of the energy function the controller reports (paper: 0.011, 26)
+    """
+
+    def __init__(self, spec: ControlSpec, num_envs: int = 1, observer: str | None = "cfo", group: str = "G1",
+                 r: float = 0.9, velocity_power: float | None = None, kp: float = 2.0, kd: float = 3.0,
+                 e_ref: float = 0.05, ks: float = 2.0, ksv: float = 3.0, observer_start: str = "measured",
+                 energy_weights: tuple[float, float] = (0.011, 26.0)) -> None:
+        self.model = _check_model(spec, type(self).__name__)
+        if observer not in ("cfo", "eso", None):
+            raise ValueError(f"observer must be 'cfo', 'eso' or None, got {observer!r}")
+        if group not in CFO_GROUPS:
+            raise ValueError(f"unknown CFO gain group {group!r}; available: {', '.join(CFO_GROUPS)}")
+        if not 0 < r <= 1:
+            raise ValueError(f"r must lie in (0, 1], got {r!r}")
+        if observer_start not in ("measured", "zero"):
+            raise ValueError(f"observer_start must be 'measured' or 'zero', got {observer_start!r}")
+        for name, v in (("kp", kp), ("kd", kd), ("e_ref", e_ref)):
+            if not v > 0:
+                raise ValueError(f"{name} must be > 0, got {v!r}")
+        self.spec, self.num_envs, self.dt = spec, num_envs, float(spec.dt)
+        self.r = float(r)
+        self.rv = self.r if velocity_power is None else float(velocity_power)
+        self.kp = kp * e_ref ** (1.0 - self.r)
+        self.kd = kd * e_ref ** (1.0 - self.rv)
+        self.ks, self.ksv = float(ks), float(ksv)
+        self.observer_start = observer_start
+        self.energy_weights = energy_weights
+        shape = (num_envs, 5)
+        self.observer_kind = observer
+        if observer == "cfo":
+            g = CFO_GROUPS[group]
+            self.observer = CompensationFunctionObserver(
+                np.full(5, g["n1"]), np.full(5, g["n2"]), g["eta1"], g["eta2"], shape)
+        elif observer == "eso":
+            w = ESO_BANDWIDTH
+            self.observer = ExtendedStateObserver((3 * w, 3 * w**2, w**3), shape)
+        else:
+            self.observer = None
+        #: the force-level disturbance estimate d_hat (N, 3), N, used at the last act()
+        self.disturbance_estimate = np.zeros((num_envs, 3))
+        #: the energy function E = S_Q f_Q + S_L E_L with the velocity errors of (42)-(45) (N,), J
+        self.energy = np.zeros(num_envs)
+        self._previous = np.zeros((num_envs, 10))
+        self._restarts = Restarts(num_envs)
+
+    def reset(self, seed: int | None = None, mask: np.ndarray | None = None) -> None:
+        """Restart all copies (or those where ``mask`` is True) at their next measurement."""
+        self._restarts.request(mask)
+
+    def _estimate(self, m: Measurement, start: np.ndarray) -> np.ndarray:
+        """d_hat (N, 3) at this measurement: propagate the observer, start the new copies, observe."""
+        y, p = m.y, self.model
+        z1, z2 = y[:, :5], y[:, 5:]
+        running = ~start
+        obs = self.observer
+        if running.any():
+            prev = self._previous
+            if self.observer_kind == "eso":
+                prev = np.concatenate([prev[:, :5], obs.z2_hat], axis=1)  # the ESO's model uses z2_hat
+            obs.propagate(self.dt, model_rate(prev, m.last_input, p), running)
+        if start.any():
+            zero = self.observer_start == "zero"
+            obs.start(start, np.zeros_like(z1) if zero else z1, np.zeros_like(z2) if zero else z2)
+        z3 = obs.observe(z1, z2) if self.observer_kind == "cfo" else obs.observe(z1)
+        R, _, _ = plant.lagrange_form(y, p)
+        return np.einsum("nij,nj->ni", R[:, :3], z3)
+
+    def act(self, m: Measurement) -> np.ndarray:
+        """U1 (N, 3) for the measurement (before saturation)."""
+        start = self._restarts.take(m.first)
+        p = self.model
+        y, ref = m.y, m.reference
+        if self.observer is not None:
+            self.disturbance_estimate = self._estimate(m, start)
+        self._previous = y.copy()
+        e1 = y[:, :3] - ref[:, 0]
+        ev = y[:, 5:8] - ref[:, 1]
+        rho, rho_dot = swing_offset(y, p.cable_length)
+        sq, sl = self.energy_weights
+        vl_err = ev + rho_dot  # (45): V_L - V_Ld with V_Ld = V_Qd
+        potential = p.load_mass * p.gravity * p.cable_length * (1.0 - np.cos(y[:, 3]) * np.cos(y[:, 4]))
+        self.energy = (sq * 0.5 * p.quad_mass * np.sum(ev**2, axis=1)
+                       + sl * (0.5 * p.load_mass * np.sum(vl_err**2, axis=1) + potential))
+        u = (p.weight * E3 + p.total_mass * ref[:, 2] - self.disturbance_estimate
+             - self.kp * sig(e1, self.r) - self.kd * sig(ev, self.rv) + self.ks * rho + self.ksv * rho_dot)
+        return u
+
+
+class CFOAntiSwing(EnergyAntiSwing):
+    """Paper 004's expert: CFO (15), gain group G1, + the finite-time energy anti-swing law (49), r = 0.9.
+    Arguments: :class:`EnergyAntiSwing`."""
+
+
+class ESOAntiSwing(EnergyAntiSwing):
+    """The ESO-based version: the same law with the linear ESO (omega_o = 20 rad/s, position innovation
+    only). Arguments: :class:`EnergyAntiSwing`."""
+
+    def __init__(self, spec: ControlSpec, num_envs: int = 1, **kwargs) -> None:
+        kwargs.setdefault("observer", "eso")
+        super().__init__(spec, num_envs, **kwargs)
+
+
+class NFAntiSwing(EnergyAntiSwing):
+    """"NF": the energy-function law without the finite-time powers (r = 1, linear K_p, K_d). Arguments:
+    :class:`EnergyAntiSwing`."""
+
+    def __init__(self, spec: ControlSpec, num_envs: int = 1, **kwargs) -> None:
+        kwargs.setdefault("r", 1.0)
+        super().__init__(spec, num_envs, **kwargs)
+
+
+class WAAntiSwing(EnergyAntiSwing):
+    """"WA": the paper's controller without the anti-swing term (K_s = K_sv = 0). Arguments:
+    :class:`EnergyAntiSwing`."""
+
+    def __init__(self, spec: ControlSpec, num_envs: int = 1, **kwargs) -> None:
+        kwargs.setdefault("ks", 0.0)
+        kwargs.setdefault("ksv", 0.0)
+        super().__init__(spec, num_envs, **kwargs)
+
+
+class WDOAntiSwing(EnergyAntiSwing):
+    """"WDO": the paper's controller without disturbance compensation (no observer, d_hat = 0). Arguments:
+    :class:`EnergyAntiSwing`."""
+
+    def __init__(self, spec: ControlSpec, num_envs: int = 1, **kwargs) -> None:
+        kwargs.setdefault("observer", None)
+        super().__init__(spec, num_envs, **kwargs)
+
+
+class SwingPID:
+    """The paper's PID comparison (Sec. 4; the formula was blank, RECOVERED.md 1.8 [S/P]): a PID on the
+    position error plus a PID on the swing angles, mapped to the horizontal axes with the sign that moves
+    the quadrotor toward the payload (alpha on x, beta on y)::
+
+        U1 = (m_Q + m_L) (g e3 + p_Qd'') - sp1 e1 - si1 int e1 - sd1 e1' + P (sp2 theta + si2 int theta + sd2 theta')
+
+    with theta = [alpha, beta], P = [[1, 0], [0, 1], [0, 0]] and e1' = V_Q - p_Qd' (the reference
+    feed-forward as in :class:`EnergyAntiSwing`, ours; zero for a set point). Gains (ours,
+    RECOVERED.md 1.8): sp1 = 2, si1 = 0.2, sd1 = 3, sp2 = 2, si2 = 0, sd2 = 1. The integrals are forward
+    Euler sums at the control period.
+
+    :param spec: the env's control spec
+    :param num_envs: copies
+    :param gains: (sp1, si1, sd1, sp2, si2, sd2)
+    """
+
+    def __init__(self, spec: ControlSpec, num_envs: int = 1,
+                 gains: tuple[float, float, float, float, float, float] = (2.0, 0.2, 3.0, 2.0, 0.0, 1.0)) -> None:
+        self.model = _check_model(spec, type(self).__name__)
+        self.spec, self.num_envs, self.dt = spec, num_envs, float(spec.dt)
+        self.gains = tuple(float(g) for g in gains)
+        self.position_integral = np.zeros((num_envs, 3))
+        self.swing_integral = np.zeros((num_envs, 2))
+        self._restarts = Restarts(num_envs)
+
+    def reset(self, seed: int | None = None, mask: np.ndarray | None = None) -> None:
+        """Restart all copies (or those where ``mask`` is True) at their next measurement."""
+        self._restarts.request(mask)
+
+    def act(self, m: Measurement) -> np.ndarray:
+        """U1 (N, 3) for the measurement (before saturation)."""
+        start = self._restarts.take(m.first)
+        self.position_integral[start] = 0.0
+        self.swing_integral[start] = 0.0
+        sp1, si1, sd1, sp2, si2, sd2 = self.gains
+        y, ref = m.y, m.reference
+        e1, ed = y[:, :3] - ref[:, 0], y[:, 5:8] - ref[:, 1]
+        theta, theta_dot = y[:, 3:5], y[:, 8:10]
+        u = (self.model.weight * E3 + self.model.total_mass * ref[:, 2]
+             - sp1 * e1 - si1 * self.position_integral - sd1 * ed)
+        u[:, :2] += sp2 * theta + si2 * self.swing_integral + sd2 * theta_dot
+        self.position_integral += self.dt * e1
+        self.swing_integral += self.dt * theta
+        return u

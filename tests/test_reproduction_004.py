@@ -1,0 +1,85 @@
+"""`uavgym reproduce 004`: dispatch, the batch simulation against the env, the metric helpers, and the
+anti-swing and observer numbers the claims rest on."""
+
+import dataclasses
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import uavgym  # noqa: F401
+from baselines.reproduction import PAPERS
+from baselines.reproduction import paper004 as rep
+from baselines.slung_load import CFOAntiSwing, ESOAntiSwing, SwingPID, WAAntiSwing
+from uavgym.scenarios.slung_load import get_scenario
+
+
+def test_paper_004_is_dispatched():
+    assert PAPERS["004"][0] == "baselines.reproduction.paper004"
+
+
+@pytest.mark.parametrize("cls", [CFOAntiSwing, SwingPID])
+def test_simulate_copies_are_single_env_episodes(cls):
+    sc = dataclasses.replace(get_scenario("randomized"), duration=1.0)
+    both = rep.simulate(sc, cls, seeds=(3, 4))
+    env = gym.make("uavgym/SlungLoad-v0", scenario=sc).unwrapped
+    spec = env.control_spec
+    for i, seed in enumerate((3, 4)):
+        ctrl = cls(spec, 1)
+        _, info = env.reset(seed=seed)
+        states, inputs = [info["state"]], []
+        for _ in range(sc.num_steps):
+            u = ctrl.act(env.measurement)
+            inputs.append(u[0])
+            # float64 actions (rollout's float32 would round the input by 1e-7 N)
+            _, _, _, _, info = env.step(np.clip(spec.normalize(u[0]), -1.0, 1.0))
+            states.append(info["state"])
+        np.testing.assert_allclose(both[i]["state"], np.array(states), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(both[i]["applied_input"], np.array(inputs), rtol=0, atol=1e-12)
+    assert not np.allclose(both[0]["state"], both[1]["state"])
+
+
+def test_simulate_cuts_a_terminated_copy():
+    flip = dataclasses.replace(get_scenario("nominal"), initial_state=(0, 0, 0, 1.4, 0, 0, 0, 0, 6.0, 0), duration=1.0)
+    tr = rep.simulate(flip, WAAntiSwing)[0]
+    assert "lower hemisphere" in tr["termination"]
+    assert len(tr["time"]) == len(tr["applied_input"]) + 1 < 101
+    assert rep.run_metrics(flip, tr)["diverged"] == 1.0
+
+
+def test_estimation_metrics_on_a_known_error():
+    t = np.arange(201) * 0.01
+    d = np.zeros((201, 3))
+    est = np.zeros((200, 3))
+    est[:, 0] = 0.1 * np.exp(-t[:-1])  # an error that decays from 0.1 N
+    tr = {"estimate_time": t[:-1], "estimate": est, "disturbance": d}
+    out = rep.estimation_metrics(tr, amplitude=0.5)
+    assert out["initial_peak_N"] == pytest.approx(0.1)
+    assert out["max_error_N"] == pytest.approx(0.1)
+    assert out["convergence_s"] == pytest.approx(0.7, abs=0.011)  # 0.1 e^-t < 0.05 from t = ln 2
+    assert out["rms_N"] == pytest.approx(np.sqrt(np.mean(est[:, 0] ** 2) / 3))
+    assert out["overshoot_pct"] == 0.0  # never crosses zero
+
+
+def test_anti_swing_and_observer_numbers():
+    sc = get_scenario("paper")
+    paper, wa, pid = (rep.run_metrics(sc, rep.simulate(sc, c)[0]) for c in (CFOAntiSwing, WAAntiSwing, SwingPID))
+    # measured: swing settling 3.7 / 18.2 / 6.2 s; swing overshoot 9.4 / 15.8 / 13.9 deg
+    assert paper["swing_settling_s"] < 5.0 < 6.0 < pid["swing_settling_s"] < 10.0 < wa["swing_settling_s"]
+    assert paper["swing_overshoot_deg"] < 11.0 < 13.0 < pid["swing_overshoot_deg"] < wa["swing_overshoot_deg"]
+    initial = math.degrees(math.acos(math.cos(0.2) * math.cos(0.15)))
+    assert paper["peak_swing_deg"] == pytest.approx(initial) and wa["peak_swing_deg"] > initial + 1.0
+    eso = rep.simulate(sc, ESOAntiSwing, observer_start="zero")[0]
+    cfo = rep.simulate(sc, CFOAntiSwing, observer_start="zero")[0]
+    e_eso, e_cfo = rep.estimation_metrics(eso, 0.5), rep.estimation_metrics(cfo, 0.5)
+    assert e_cfo["rms_after_1s_N"] < 0.2 * e_eso["rms_after_1s_N"]  # measured 0.0025 vs 0.026 N
+    assert e_cfo["initial_peak_N"] < 0.6 < 4.0 < e_eso["initial_peak_N"]  # measured 0.54 vs 4.37 N
+
+
+def test_json_report_is_plain_json():
+    res = {"setup": {"a": np.float64(1.0)}, "claims": {"x": [{"pass": np.bool_(True)}]}, "runs": {"big": 1},
+           "metrics": {"paper": {"swing_settling_s": float("inf")}}}
+    text = json.dumps(rep.json_report(res))
+    assert "runs" not in json.loads(text) and '"inf"' in text

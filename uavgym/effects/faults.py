@@ -1,0 +1,73 @@
+"""Sensor faults as batch-first effects."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from scipy.special import erf
+
+
+@dataclass(frozen=True)
+class ErfSensorFault:
+    """An additive sensor fault that sets in smoothly, s_i(t) = A_i erf(k_i (t - t0)) for t >= t0, else 0.
+
+    Paper 001 (simulation section): s = [0.5 erf(0.3 t), 0.5 erf(0.5 t), 0.5 erf(0.4 t)], "gradual degradation
+    due to vibration and thermal shock", added to the measured attitude, y = sat1[chi1 + s]. The paper gives
+    no unit; **our reading** is degrees (RECOVERED.md 2.3: chi1d and chi1(0) are given in degrees), so the
+    default amplitudes are 0.5 deg = 8.73e-3 rad.
+
+    :param amplitude: A_i (measured-signal units, rad for paper 001)
+    :param rate: k_i (1/s), > 0
+    :param start: t0 (s)
+    :param amplitude_scale: (lo, hi): each copy's A_i is the nominal times U(lo, hi), per channel
+    :param random_sign: draw each channel's sign (+-1) per copy
+    """
+
+    amplitude: tuple[float, ...] = tuple(float(v) for v in np.deg2rad([0.5, 0.5, 0.5]))
+    rate: tuple[float, ...] = (0.3, 0.5, 0.4)
+    start: float = 0.0
+    amplitude_scale: tuple[float, float] = (1.0, 1.0)
+    random_sign: bool = False
+
+    def __post_init__(self) -> None:
+        if len(self.rate) != len(self.amplitude):
+            raise ValueError("amplitude and rate must have one entry per channel")
+        if np.any(~(np.asarray(self.rate, dtype=float) > 0)):
+            raise ValueError(f"rate must be > 0 (1/s), got {self.rate!r}")
+        lo, hi = self.amplitude_scale
+        if not (0 <= lo <= hi):
+            raise ValueError(f"amplitude_scale must be (lo, hi) with 0 <= lo <= hi, got {self.amplitude_scale!r}")
+
+    @property
+    def channels(self) -> int:
+        return len(self.amplitude)
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """One copy's amplitudes, shape (m,)."""
+        a = np.asarray(self.amplitude, dtype=float)
+        if self.amplitude_scale != (1.0, 1.0):
+            a = a * rng.uniform(*self.amplitude_scale, size=self.channels)
+        if self.random_sign:
+            a = a * rng.choice([-1.0, 1.0], size=self.channels)
+        return a
+
+
+class ErfSensorFaultState:
+    """Per-copy amplitudes of an :class:`ErfSensorFault` for N copies, evaluated batch-first."""
+
+    def __init__(self, spec: ErfSensorFault, num_envs: int) -> None:
+        self.spec = spec
+        self.amplitude = np.tile(np.asarray(spec.amplitude, dtype=float), (num_envs, 1))
+        self.rate = np.asarray(spec.rate, dtype=float)
+
+    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
+        """Redraw the amplitudes of copies ``rows``, copy ``rows[j]`` from ``rngs[j]``."""
+        for rng, row in zip(rngs, rows):
+            self.amplitude[row] = self.spec.sample(rng)
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        """s(t) of shape (N, m) for the copies' times ``t`` (N,)."""
+        tau = np.maximum(t - self.spec.start, 0.0)[:, None]
+        return self.amplitude * erf(self.rate * tau)

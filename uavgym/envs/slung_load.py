@@ -1,0 +1,335 @@
+"""``uavgym/SlungLoad-v0``: quadrotor slung-load transport with a force-vector input (paper 004)."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+from gymnasium import spaces
+
+from uavgym import kernels, metrics
+from uavgym.control import ControlSpec, Measurement
+from uavgym.effects.disturbances import SinusoidalDisturbanceState
+from uavgym.effects.saturation import saturate, saturated
+from uavgym.envs.base import BatchEnv
+from uavgym.integrators import integrate_zoh, substeps_for
+from uavgym.plants import slung_load as plant
+from uavgym.rewards import TrackingReward
+from uavgym.scenarios.slung_load import SlungLoadScenario, get_scenario
+
+OBS_POSITION = 1.0
+"""Position-error scale of the observation (m)."""
+OBS_VELOCITY = 2.0
+"""Velocity scale of the observation (m/s)."""
+OBS_ANGLE = 0.5
+"""Swing-angle scale of the observation (rad)."""
+OBS_RATE = 2.0
+"""Swing-rate scale of the observation (rad/s)."""
+OBS_ACCELERATION = 1.0
+"""Reference-acceleration scale of the observation (m/s^2)."""
+OBS_SIZE = 19
+"""Length of the flat observation."""
+
+POSITION_BAND = 0.02
+"""Position settling band (m, every axis): our choice (RECOVERED.md 1.8's check used 2 cm)."""
+SWING_BAND = float(np.deg2rad(0.5))
+"""Swing settling band (rad, |alpha| and |beta|): our choice, 0.5 deg (RECOVERED.md 1.8's check)."""
+
+DEFAULT_REWARD = TrackingReward(error_scale=0.1, error_shape="log")
+"""Our choice: log-shaped on e = [p_Q - p_Qd, rho_x, rho_y] (m; rho the payload's horizontal offset from
+hanging straight down), 0.1 m costs log 2 per step, so the initial 1.7 m error does not drown the
+centimetres that matter at the goal."""
+
+TERMINATION_REASONS = {
+    1: "non-finite state (the simulation diverged)",
+    2: "payload left the lower hemisphere (|alpha| or |beta| >= pi/2, Assumption 2)",
+    3: f"swing rate beyond {plant.MAX_SWING_RATE} rad/s",
+    4: f"quadrotor more than {plant.MAX_POSITION_ERROR} m from its reference",
+}
+
+
+class SlungLoadBatch:
+    """N copies of the quadrotor slung-load system in one scenario, stepped together (the env's core).
+
+    Per control period the command U1 is saturated (:func:`uavgym.effects.saturation.saturate`, around the
+    middle of each input's range) and held, the disturbance is sampled at the period's start and held
+    (zero-order hold of both), and RK4 sub-steps integrate :func:`uavgym.plants.slung_load.derivatives`
+    with each copy's own payload mass and cable length. Same interface as
+    :class:`uavgym.envs.quadrotor_attitude.AttitudeBatch`: ``reset(rngs, rows)``, ``measurement()``,
+    ``observation(m)``, ``truth(rows)``, ``step(command)``, ``spec``.
+    """
+
+    def __init__(self, scenario: SlungLoadScenario, num_envs: int, reward: TrackingReward) -> None:
+        p = scenario.plant
+        self.scenario, self.params, self.num_envs, self.reward_weights = scenario, p, num_envs, reward
+        self.dt = scenario.control_period
+        self.substeps = substeps_for(scenario.control_period, scenario.physics_step)
+        self.low, self.high = p.input_low, p.input_high
+        self.center, self.half = 0.5 * (self.low + self.high), 0.5 * (self.high - self.low)
+        self.trim = p.trim
+        self.spec = ControlSpec(
+            dt=self.dt,
+            input_low=self.low.copy(),
+            input_high=self.high.copy(),
+            model=p,
+            input_names=plant.INPUT_NAMES,
+            observe=self.observation,
+            observation_size=OBS_SIZE,
+        )
+        self._obs_scale = np.repeat(
+            [OBS_POSITION, OBS_VELOCITY, OBS_ANGLE, OBS_RATE, OBS_VELOCITY, OBS_ACCELERATION], [3, 3, 2, 2, 3, 3]
+        )
+        self.x = np.zeros((num_envs, 10))
+        self.t = np.zeros(num_envs)
+        self.step_count = np.zeros(num_envs, dtype=np.int64)
+        self.last_input = np.tile(self.trim, (num_envs, 1))
+        self.first = np.ones(num_envs, dtype=bool)
+        self.load_mass = np.full(num_envs, p.load_mass)
+        self.cable_length = np.full(num_envs, p.cable_length)
+        self.disturbance = (
+            SinusoidalDisturbanceState(scenario.disturbance, num_envs) if scenario.disturbance is not None else None
+        )
+        #: integrate with :func:`uavgym.kernels.slung_load.integrate` (same arithmetic, one compiled loop over
+        #: the copies; a performance choice that changes no result beyond rounding). False: the numpy code.
+        self.use_kernel = kernels.enabled()
+
+    # ---------------------------------------------------------------- episode start
+
+    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
+        """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
+
+        Draw order per copy (fixed, so seeds reproduce): initial state, payload mass, cable length
+        (:meth:`~uavgym.scenarios.slung_load.SlungLoadScenario.sample_start`), then the disturbance.
+        """
+        rows = np.asarray(rows, dtype=int)
+        rngs = list(rngs)
+        for rng, row in zip(rngs, rows):
+            self.x[row], self.load_mass[row], self.cable_length[row] = self.scenario.sample_start(rng)
+        if self.disturbance is not None:
+            self.disturbance.reset(rngs, rows)
+        self.t = self.t.copy()
+        self.t[rows] = 0.0
+        self.step_count[rows] = 0
+        self.last_input = self.last_input.copy()
+        self.last_input[rows] = self.trim
+        self.first[rows] = True
+
+    # ---------------------------------------------------------------- what is known
+
+    def disturbance_now(self) -> np.ndarray:
+        """True d (N, 3), N, held over the period that starts now."""
+        if self.disturbance is None:
+            return np.zeros((self.num_envs, 3))
+        return self.disturbance(self.t)
+
+    def measurement(self) -> Measurement:
+        """What the vehicle measures now: the full state (position and velocity from the navigation filter,
+        swing angles and rates from a cable encoder or camera; exact, our choice), the reference with its
+        two derivatives, the input applied over the last period."""
+        return Measurement(
+            t=self.t.copy(),
+            y=self.x.copy(),
+            reference=self.scenario.reference(self.t),
+            last_input=self.last_input.copy(),
+            first=self.first.copy(),
+        )
+
+    def observation(self, m: Measurement) -> np.ndarray:
+        """Normalised flat observation (N, 19) built from a measurement (see the env docstring)."""
+        ref = m.reference
+        y = m.y
+        raw = np.concatenate(
+            [y[:, :3] - ref[:, 0], y[:, 5:8] - ref[:, 1], y[:, 3:5], y[:, 8:10], ref[:, 1], ref[:, 2]], axis=1
+        )
+        u = self.spec.normalize(m.last_input)
+        return np.concatenate([raw / self._obs_scale, u], axis=1).astype(np.float32)
+
+    def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
+        sel = slice(None) if rows is None else np.asarray(rows, dtype=int)
+        x, t = self.x[sel], self.t[sel]
+        ref = self.scenario.reference(t)[:, 0]
+        m, l = self.load_mass[sel], self.cable_length[sel]
+        return {
+            "time": t.copy(),
+            "state": x.copy(),
+            "reference": ref,
+            "tracking_error": x[:, :3] - ref,
+            "swing": x[:, 3:5].copy(),
+            "load_position": plant.load_position(x, l),
+            "swing_energy": plant.swing_energy(x, m, l, self.params.gravity),
+            "disturbance": self.disturbance_now()[sel],
+        }
+
+    # ---------------------------------------------------------------- one control period
+
+    def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """Apply physical commands U1 (N, 3) for one control period.
+
+        :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
+            truncated (N,), and the truth after the step plus ``applied_input`` (the saturated U1 held over
+            the step), ``commanded_input``, ``saturated`` and ``cable_tension`` (h at the step's start, N).
+        """
+        command = np.asarray(command, dtype=float)
+        if command.shape != (self.num_envs, 3):
+            raise ValueError(f"command must have shape {(self.num_envs, 3)}, got {command.shape}")
+        applied = self.center + saturate(command - self.center, self.half)
+        sat_mask = saturated(command - self.center, self.half)
+        w = self.disturbance_now()
+        p = self.params
+        M, m, l = p.quad_mass, self.load_mass, self.cable_length
+        tension = plant.cable_tension(self.x, applied, w, M, m, l)
+        with np.errstate(all="ignore"):
+            if self.use_kernel:
+                from uavgym.kernels import slung_load as kernel
+
+                x_new = np.empty_like(self.x)
+                kernel.integrate(self.x, np.ascontiguousarray(applied), np.ascontiguousarray(w), M, m, l, p.gravity,
+                                 self.dt, self.substeps, x_new)
+            else:
+                def f(x: np.ndarray, tau: float) -> np.ndarray:
+                    return plant.derivatives(x, applied, w, M, m, l, p.gravity)
+
+                x_new = integrate_zoh(f, self.x, self.dt, self.substeps)
+        self.step_count = self.step_count + 1
+        self.t = self.step_count * self.dt
+        self.x = x_new
+        self.last_input = applied
+        self.first = np.zeros(self.num_envs, dtype=bool)
+
+        finite = np.isfinite(x_new).all(axis=1)
+        info = self.truth()
+        err = info["tracking_error"]
+        size, err_size = np.abs(x_new), np.abs(err)
+        if not finite.all():  # nan compares False: count it as out of range
+            size, err_size = np.nan_to_num(size, nan=np.inf), np.nan_to_num(err_size, nan=np.inf)
+        hemisphere = (size[:, 3:5] >= 0.5 * np.pi).any(axis=1)
+        fast = (size[:, 8:10] > plant.MAX_SWING_RATE).any(axis=1)
+        far = err_size.max(axis=1) > plant.MAX_POSITION_ERROR
+        code = np.where(finite, np.where(hemisphere, 2, np.where(fast, 3, np.where(far, 4, 0))), 1)
+        truncated = self.step_count >= self.scenario.num_steps
+
+        rw = self.reward_weights
+        offset = info["load_position"][:, :2] - x_new[:, :2]  # rho_x, rho_y = l q_xy
+        e = np.concatenate([err, offset], axis=1)
+        if not finite.all():
+            e = np.nan_to_num(e, nan=0.0, posinf=0.0, neginf=0.0)
+        effort = np.mean(((applied - self.trim) / self.half) ** 2, axis=1)
+        reward = -(rw.error_cost(e) + rw.effort * effort + rw.saturation * np.mean(sat_mask, axis=1))
+        reward = np.where(code > 0, -rw.termination_penalty, reward)
+        info.update(applied_input=applied, commanded_input=command.copy(), saturated=sat_mask, cable_tension=tension)
+        return reward, code, truncated, info
+
+
+class SlungLoadEnv(BatchEnv):
+    """Quadrotor slung-load transport: a quadrotor position loop driven by the force vector U1 carries a
+    point-mass payload on a rigid massless cable under a force disturbance (paper 004).
+
+    Plant (:mod:`uavgym.plants.slung_load`): the 5-coordinate model n = [x, y, z, alpha, beta] of the paper's
+    (1)-(10) (RECOVERED.md 1.4), integrated in closed form; parameters ours (m_Q = 1 kg, m_L = 0.2 kg,
+    l = 1 m). The task is to bring the quadrotor to (or along) its reference with the payload's swing
+    suppressed.
+
+    ## Action space
+
+    ``Box(-1, 1, (3,), float32)``: the normalised force U1 = [u_x, u_y, u_z], mapped affinely onto
+    ``[low, high]`` = ([-5.88, -5.88, 0], [5.88, 5.88, 23.52]) N (our limits: |u_x|, |u_y| <= 0.5 (m_Q + m_L) g,
+    u_z <= 2 (m_Q + m_L) g); a = [0, 0, 0] is the hover force. Actions outside [-1, 1], non-finite or of
+    the wrong shape raise.
+
+    ## Observation space
+
+    ``Box(-inf, inf, (19,), float32)``, built only from the measurement (the vehicle's position and
+    velocity, the cable's swing angles and rates, measured exactly: our choice) and the reference:
+
+    | index | quantity | scale |
+    |---|---|---|
+    | 0-2 | position error p_Q - p_Qd | / 1 m |
+    | 3-5 | velocity error V_Q - p_Qd' | / 2 m/s |
+    | 6-7 | swing angles alpha, beta | / 0.5 rad |
+    | 8-9 | swing rates | / 2 rad/s |
+    | 10-12 | reference velocity | / 2 m/s |
+    | 13-15 | reference acceleration | / 1 m/s^2 |
+    | 16-18 | U1 applied over the last period, normalised like the action | |
+
+    Controllers get the same information as a :class:`uavgym.control.Measurement` through
+    ``env.unwrapped.measurement`` (``y`` is the 10-entry state, ``reference`` is p_Qd with two
+    derivatives); ``control_spec.model`` is the nominal :class:`~uavgym.plants.slung_load.SlungLoadParams`.
+
+    ## Reward
+
+    :class:`uavgym.rewards.TrackingReward` (:data:`DEFAULT_REWARD`, our weights) on
+    e = [p_Q - p_Qd, rho_x, rho_y] (m; rho = l q_xy, the payload's horizontal offset from the quadrotor),
+    ``-log(1 + (||e|| / 0.1)^2) - 0.01 * mean(((U1 - trim) / half range)^2) - 0.1 * (fraction saturated)``,
+    and ``-100`` on a terminated step.
+
+    ## Scenarios
+
+    ``paper`` (default), ``nominal``, ``track``, ``randomized`` (:mod:`uavgym.scenarios.slung_load`, which
+    says what is the paper's and what is ours).
+
+    ## Episode end
+
+    ``terminated`` when the state goes non-finite, the payload leaves the lower hemisphere (|alpha| or
+    |beta| >= pi/2, Assumption 2), a swing rate exceeds 50 rad/s, or the quadrotor is more than 20 m from
+    its reference (``info["termination"]`` says which); ``truncated`` at the scenario's duration.
+
+    ## Info
+
+    ``time``, ``state`` (true), ``reference`` (p_Qd), ``tracking_error`` (p_Q - p_Qd, m), ``swing``
+    (alpha, beta), ``load_position`` (m), ``swing_energy`` (the payload's energy relative to the quadrotor,
+    J), ``disturbance`` (true d held over the next period, N); after a step also ``applied_input``,
+    ``commanded_input``, ``saturated`` and ``cable_tension`` (N).
+
+    ## Arguments
+
+    ``gym.make("uavgym/SlungLoad-v0", scenario="paper", reward=None)``
+
+    :param scenario: a scenario name or a :class:`~uavgym.scenarios.slung_load.SlungLoadScenario`
+    :param reward: reward weights (:class:`TrackingReward`); :data:`DEFAULT_REWARD` by default
+    """
+
+    termination_reasons = TERMINATION_REASONS
+    default_reward = DEFAULT_REWARD
+
+    def __init__(self, scenario: str | SlungLoadScenario = "paper", reward: TrackingReward | None = None,
+                 render_mode: str | None = None) -> None:
+        self._check_render_mode(render_mode)
+        self.scenario = get_scenario(scenario)
+        self.params = self.scenario.plant
+        self.batch = SlungLoadBatch(self.scenario, 1, self._reward(reward))
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
+
+    def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
+        """Paper 004's metrics of one recorded episode (:func:`uavgym.rollout.rollout`), SI units.
+
+        - ``peak_swing_rad``: :func:`~uavgym.metrics.peak_swing_angle`, the largest angle between the cable
+          and the vertical over the run
+        - ``swing_settling_s``: :func:`~uavgym.metrics.settling_time` of (alpha, beta), band
+          :data:`SWING_BAND` (0.5 deg)
+        - ``position_settling_s``: the same for the position error, band :data:`POSITION_BAND` (2 cm)
+        - ``rmse_x_m``, ``rmse_y_m``, ``rmse_z_m``: :func:`~uavgym.metrics.rmse_per_axis` over the run
+        - ``steady_rms_m``: :func:`~uavgym.metrics.steady_state_rms` of the position error from
+          ``steady_state_from``
+        - ``residual_energy_j``: mean payload swing energy over t >= ``steady_state_from``
+        - ``saturation_pct``, ``diverged``
+        """
+        sc = self.scenario
+        t, e = np.asarray(trajectory["time"]), np.asarray(trajectory["tracking_error"])
+        swing = np.asarray(trajectory["swing"])
+        out: dict[str, float] = {}
+        ended = trajectory["termination"] is not None
+        window = t >= sc.steady_state_from
+        out["peak_swing_rad"] = metrics.peak_swing_angle(swing[:, 0], swing[:, 1])
+        out["swing_settling_s"] = metrics.settling_time(t, swing, band=SWING_BAND)
+        out["position_settling_s"] = metrics.settling_time(t, e, band=POSITION_BAND)
+        rmse = metrics.rmse_per_axis(e)
+        out.update(rmse_x_m=rmse[0], rmse_y_m=rmse[1], rmse_z_m=rmse[2])
+        ok = not ended and np.any(window)
+        out["steady_rms_m"] = metrics.steady_state_rms(t, e, sc.steady_state_from) if ok else float("inf")
+        energy = np.asarray(trajectory["swing_energy"])
+        out["residual_energy_j"] = float(np.mean(energy[window])) if ok else float("inf")
+        out["saturation_pct"] = 100.0 * metrics.saturation_occurrence(trajectory["saturated"]).fraction
+        out["diverged"] = float(ended)
+        return {k: float(v) for k, v in out.items()}

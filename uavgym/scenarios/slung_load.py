@@ -1,0 +1,160 @@
+"""Scenarios of ``uavgym/SlungLoad-v0`` (paper 004, Sec. 4).
+
+What is the paper's and what is ours (RECOVERED.md 1.9: the paper's numbers of its simulation section were
+lost with its equations, except the controller constants):
+
+- ``paper`` (default): set-point transport. The paper gives an initial swing, an initial position, a
+  desired position and a smooth bounded disturbance, but not their values; **ours** (RECOVERED.md 1.9):
+  quadrotor at rest at the origin, load at rest with alpha(0) = 0.2 rad, beta(0) = -0.15 rad, desired
+  position p_Qd = [1, 1, 1] m (a set point from t = 0), and the force disturbance on the quadrotor
+  d = [0.5 sin(0.5 t), 0.5 cos(0.5 t), 0.3 sin(0.8 t)] N (smooth, bounded, with a bounded derivative, as
+  Assumption 3 asks). 20 s, control period 10 ms, one RK4 step per period (ours: the swing period is
+  1.8-2.0 s; with U1 = 0 the total energy drifts by 7e-12 J over 1.5 s at this step,
+  ``tests/test_slung_load.py``). The plant: :class:`~uavgym.plants.slung_load.SlungLoadParams`
+  (our choice).
+- ``nominal`` (ours): ``paper`` without the disturbance.
+- ``track`` (ours): trajectory tracking, a horizontal circle of radius 1 m at 0.5 rad/s
+  (x_d = sin(0.5 t), y_d = 1 - cos(0.5 t), z_d = 0; peak speed 0.5 m/s) from the ``paper`` start, with the
+  ``paper`` disturbance. 30 s.
+- ``randomized`` (ours, for learning and robustness): ``paper`` with the payload mass x U(0.5, 1.5), the
+  cable length x U(0.7, 1.3) (the controllers keep the nominal 0.2 kg and 1 m: model mismatch), the
+  disturbance amplitudes x U(0, 2) with random phases, and the initial swing alpha(0), beta(0) drawn from
+  U(-0.3, 0.3) rad (the ``paper`` values are replaced, not perturbed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavgym.effects.disturbances import SinusoidalDisturbance
+from uavgym.plants.slung_load import STATE_NAMES, SlungLoadParams
+from uavgym.references import Sinusoid, Steps
+from uavgym.scenarios import lookup
+from uavgym.validation import require_positive
+
+
+@dataclass(frozen=True)
+class SlungLoadScenario:
+    """One experiment of paper 004 (data only; the env never branches on the name).
+
+    :param name: registry key
+    :param description: one line for docs and tables
+    :param plant: the nominal plant, which the controllers are told (``ControlSpec.model``)
+    :param reference: desired quadrotor position p_Qd(t) with two derivatives (3 channels, m)
+    :param disturbance: force disturbance d(t) on the quadrotor (3 channels, N), or None
+    :param duration: episode length (s)
+    :param control_period: Ts (s)
+    :param physics_step: RK4 step (s), dividing ``control_period``
+    :param initial_state: x(0), 10 entries (:data:`~uavgym.plants.slung_load.STATE_NAMES`)
+    :param initial_spread: half-widths of a uniform draw around ``initial_state``, per entry (None: none)
+    :param load_mass_scale: (lo, hi): each copy's payload mass is the nominal times U(lo, hi)
+    :param cable_length_scale: (lo, hi): each copy's cable length is the nominal times U(lo, hi)
+    :param steady_state_from: start of the window of steady-state metrics (s)
+    """
+
+    name: str
+    description: str
+    reference: Steps | Sinusoid
+    plant: SlungLoadParams = SlungLoadParams()
+    disturbance: SinusoidalDisturbance | None = None
+    duration: float = 20.0
+    control_period: float = 0.01
+    physics_step: float = 0.01
+    initial_state: tuple[float, ...] = (0.0, 0.0, 0.0, 0.2, -0.15, 0.0, 0.0, 0.0, 0.0, 0.0)
+    initial_spread: tuple[float, ...] | None = None
+    load_mass_scale: tuple[float, float] = (1.0, 1.0)
+    cable_length_scale: tuple[float, float] = (1.0, 1.0)
+    steady_state_from: float = 10.0
+
+    def __post_init__(self) -> None:
+        require_positive("duration (s)", self.duration)
+        require_positive("control_period (s)", self.control_period)
+        require_positive("physics_step (s)", self.physics_step)
+        n = len(STATE_NAMES)
+        for name in ("initial_state", "initial_spread"):
+            value = getattr(self, name)
+            if value is not None and len(value) != n:
+                raise ValueError(f"{name} must have {n} entries ({', '.join(STATE_NAMES)}), got {value!r}")
+        if self.initial_spread is not None and np.any(np.asarray(self.initial_spread) < 0):
+            raise ValueError(f"initial_spread must be >= 0, got {self.initial_spread!r}")
+        if not all(abs(v) < np.pi / 2 for v in self.initial_state[3:5]):
+            raise ValueError(
+                f"the initial swing angles must lie in (-pi/2, pi/2) (Assumption 2), got {self.initial_state[3:5]!r}"
+            )
+        for name in ("load_mass_scale", "cable_length_scale"):
+            lo, hi = getattr(self, name)
+            if not (0 < lo <= hi):
+                raise ValueError(f"{name} must be (lo, hi) with 0 < lo <= hi, got {(lo, hi)!r}")
+        if self.disturbance is not None and self.disturbance.channels != 3:
+            raise ValueError(f"disturbance must have 3 channels (d_x, d_y, d_z), got {self.disturbance.channels}")
+
+    @property
+    def num_steps(self) -> int:
+        """Control steps in one episode."""
+        return int(round(self.duration / self.control_period))
+
+    def sample_start(self, rng: np.random.Generator) -> tuple[np.ndarray, float, float]:
+        """One copy's x(0), payload mass (kg) and cable length (m), drawn in this order."""
+        x0 = np.asarray(self.initial_state, dtype=float)
+        if self.initial_spread is not None:
+            s = np.asarray(self.initial_spread, dtype=float)
+            x0 = x0 + rng.uniform(-s, s)
+        mass, length = self.plant.load_mass, self.plant.cable_length
+        if self.load_mass_scale != (1.0, 1.0):
+            mass = mass * rng.uniform(*self.load_mass_scale)
+        if self.cable_length_scale != (1.0, 1.0):
+            length = length * rng.uniform(*self.cable_length_scale)
+        return x0, float(mass), float(length)
+
+
+PAPER_DISTURBANCE = SinusoidalDisturbance(
+    amplitude=(0.5, 0.5, 0.3), frequency=(0.5, 0.5, 0.8), phase=(0.0, np.pi / 2, 0.0)
+)
+"""d = [0.5 sin(0.5 t), 0.5 cos(0.5 t), 0.3 sin(0.8 t)] N (ours: RECOVERED.md 1.9)."""
+
+SET_POINT = Steps(amplitude=(1.0, 1.0, 1.0), time=0.0)
+"""p_Qd = [1, 1, 1] m from t = 0 (ours: RECOVERED.md 1.9)."""
+
+CIRCLE = Sinusoid(amplitude=(1.0, 1.0, 0.0), frequency=(0.5, 0.5, 0.0), phase=(0.0, -np.pi / 2, 0.0),
+                  offset=(0.0, 1.0, 0.0))
+"""x_d = sin(0.5 t), y_d = 1 - cos(0.5 t), z_d = 0 (m): radius 1 m, 0.5 rad/s (ours)."""
+
+PAPER = SlungLoadScenario(
+    name="paper",
+    description="paper 004 Sec. 4: set point [1, 1, 1] m, initial swing (0.2, -0.15) rad, sinusoidal force "
+                "disturbance (values ours)",
+    reference=SET_POINT,
+    disturbance=PAPER_DISTURBANCE,
+)
+
+SCENARIOS: dict[str, SlungLoadScenario] = {
+    s.name: s
+    for s in (
+        PAPER,
+        dataclasses.replace(PAPER, name="nominal", description="ours: paper without the disturbance", disturbance=None),
+        dataclasses.replace(
+            PAPER, name="track", description="ours: 1 m circle at 0.5 rad/s with the paper's disturbance",
+            reference=CIRCLE, duration=30.0,
+        ),
+        dataclasses.replace(
+            PAPER, name="randomized",
+            description="ours: paper with m_L x U(0.5, 1.5), l x U(0.7, 1.3), disturbance x U(0, 2) random phase, "
+                        "swing U(-0.3, 0.3) rad",
+            disturbance=dataclasses.replace(PAPER_DISTURBANCE, amplitude_scale=(0.0, 2.0), random_phase=True),
+            initial_state=(0.0,) * 10,
+            initial_spread=(0.0, 0.0, 0.0, 0.3, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0),
+            load_mass_scale=(0.5, 1.5),
+            cable_length_scale=(0.7, 1.3),
+        ),
+    )
+}
+
+
+def get_scenario(name: str | SlungLoadScenario) -> SlungLoadScenario:
+    """The named scenario (or a scenario object passed through); a KeyError lists the names."""
+    if isinstance(name, SlungLoadScenario):
+        return name
+    return lookup(SCENARIOS, name, "SlungLoad")
