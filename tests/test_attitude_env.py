@@ -1,17 +1,15 @@
-"""The gymnasium env ``uavgym/QuadrotorAttitude-v0``: API conformance, determinism, info, errors, episode end."""
+"""The gymnasium env ``uavgym/QuadrotorAttitude-v0``: spaces, seeding, info, errors, episode end (the
+contract every env meets, check_env included, is tests/test_env_contract.py)."""
 
 import dataclasses
 import os
 import subprocess
 import sys
-import warnings
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import uavgym
 from uavgym.plants.quadrotor_attitude import MAX_RATE, MAX_TILT, AttitudeParams
@@ -31,18 +29,6 @@ def make(**kwargs):
 
 
 # ---------------------------------------------------------------- conformance
-
-
-@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
-def test_check_env_passes(scenario):
-    env = make(scenario=scenario)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        gym_check_env(env.unwrapped, skip_render_check=True)
-        sb3_check_env(env.unwrapped, warn=True)
-    # the unbounded observation Box is deliberate; anything else the checkers say is a finding
-    other = [str(w.message) for w in caught if "infinity" not in str(w.message)]
-    assert other == []
 
 
 def test_spaces_and_registration():
@@ -80,21 +66,6 @@ def _trajectory(scenario, seed, steps=50):
         if out[2] or out[3]:
             break
     return record
-
-
-def _assert_same(a, b):
-    assert len(a) == len(b)
-    for (o1, r1, te1, tr1, i1), (o2, r2, te2, tr2, i2) in zip(a, b):
-        assert o1.dtype == np.float32 and o1.tobytes() == o2.tobytes()
-        assert r1 == r2 and te1 == te2 and tr1 == tr2
-        assert i1.keys() == i2.keys()
-        for k in i1:
-            np.testing.assert_array_equal(i1[k], i2[k], err_msg=k)
-
-
-@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
-def test_same_seed_is_bit_identical(scenario):
-    _assert_same(_trajectory(scenario, seed=7), _trajectory(scenario, seed=7))
 
 
 def test_reset_with_same_seed_on_one_env_repeats_the_episode():
@@ -289,44 +260,6 @@ def test_measurement_matches_the_observation():
 
 
 # ---------------------------------------------------------------- bad inputs
-
-
-@pytest.mark.parametrize(
-    "action, error, match",
-    [
-        (np.zeros(2, np.float32), ValueError, "shape"),
-        (np.zeros((1, 3), np.float32), ValueError, "shape"),
-        (np.zeros(4), ValueError, "shape"),
-        ("abc", TypeError, "numeric"),
-        (np.array(["a", "b", "c"]), TypeError, "numeric"),
-        (np.array([0.0, None, 0.0], dtype=object), TypeError, "numeric"),
-        (np.array([np.nan, 0.0, 0.0]), ValueError, "finite"),
-        (np.array([0.0, np.inf, 0.0]), ValueError, "finite"),
-        (np.array([0.0, 0.0, -np.inf]), ValueError, "finite"),
-        (np.array([1.5, 0.0, 0.0]), ValueError, r"\[-1, 1\]"),
-        (np.array([0.0, -1.01, 0.0]), ValueError, r"\[-1, 1\]"),
-    ],
-)
-def test_bad_actions_raise_and_leave_the_state_alone(action, error, match):
-    env = make(scenario="paper")
-    env.reset(seed=0)
-    with pytest.raises(error, match=match):
-        env.step(action)
-    # the rejected action did not advance the env: the next step matches a fresh env's first step
-    good = np.array([0.1, -0.2, 0.3], np.float32)
-    obs, reward, *_ = env.step(good)
-    fresh = make(scenario="paper")
-    fresh.reset(seed=0)
-    obs2, reward2, *_ = fresh.step(good)
-    assert obs.tobytes() == obs2.tobytes() and reward == reward2
-
-
-def test_unknown_scenario_lists_the_names():
-    with pytest.raises(KeyError) as err:
-        make(scenario="no-such-scenario")
-    for name in SCENARIOS:
-        assert name in str(err.value)
-    assert "no-such-scenario" in str(err.value)
 
 
 @pytest.mark.parametrize(

@@ -1,14 +1,11 @@
-"""uavgym/FixedWingAttitude-v0 (paper 001): trim, the nominal model against the 6-DOF plant, effects, env
-conformance, determinism, bad inputs, and the controllers."""
+"""uavgym/FixedWingAttitude-v0 (paper 001): trim, the nominal model against the 6-DOF plant, effects, the
+env (the contract every env meets is tests/test_env_contract.py) and the controllers."""
 
 import dataclasses
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import uavgym  # noqa: F401
 from baselines import controller_names, make_controller
@@ -105,27 +102,6 @@ def make(**kwargs):
     return gym.make(ENV_ID, **kwargs)
 
 
-def _check(env):
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        gym_check_env(env, skip_render_check=True)
-        sb3_check_env(env, warn=True)
-    other = [str(w.message) for w in caught
-             if "infinity" not in str(w.message) and "different from the unwrapped" not in str(w.message)]
-    assert other == []
-
-
-@pytest.mark.parametrize("scenario", ["paper", "randomized"])
-def test_check_env_passes(scenario):
-    _check(make(scenario=scenario).unwrapped)
-
-
-def test_check_env_passes_on_the_residual_id():
-    env = gym.make(RESIDUAL_ID)
-    assert type(env.get_wrapper_attr("expert")).__name__ == "ObserverBackstepping"
-    _check(env)
-
-
 def test_scenarios_spaces_and_reference():
     assert sorted(SCENARIOS) == sorted(["paper", "paper-no-fault", "turbulence-light", "turbulence-moderate",
                                         "turbulence-severe", "randomized"])
@@ -185,48 +161,6 @@ def test_disturbances_in_info():
     from scipy.special import erf
     np.testing.assert_allclose(np.rad2deg(info["fault"]), 0.5 * erf(np.array([0.3, 0.5, 0.4]) * t), atol=1e-12)
     assert np.max(np.abs(info["d1"])) > 0.05  # the gust shows up as a lumped d1 (rad/s)
-
-
-def _trajectory(scenario, seed, steps=40):
-    env = make(scenario=scenario)
-    env.action_space.seed(3)
-    obs, info = env.reset(seed=seed)
-    out = [(obs, info)]
-    for _ in range(steps):
-        obs, r, te, tr, info = env.step(env.action_space.sample() * 0.05)
-        out.append((obs, info, r))
-    return out
-
-
-def test_same_seed_is_bit_identical_and_seeds_differ():
-    a, b = _trajectory("randomized", 7), _trajectory("randomized", 7)
-    for x, y in zip(a, b):
-        assert x[0].tobytes() == y[0].tobytes()
-        for k in x[1]:
-            np.testing.assert_array_equal(x[1][k], y[1][k], err_msg=k)
-    c = _trajectory("randomized", 8)
-    assert not np.allclose(a[0][1]["chi1"], c[0][1]["chi1"])
-    assert not np.allclose(a[-1][1]["gust"], c[-1][1]["gust"])
-
-
-@pytest.mark.parametrize("action, error, match", [
-    (np.zeros(2, np.float32), ValueError, "shape"),
-    (np.array([0, np.nan, 0]), ValueError, "finite"),
-    (np.array([0, 0, 1.5]), ValueError, r"\[-1, 1\]"),
-    ("abc", TypeError, "numeric"),
-])
-def test_bad_actions_raise(action, error, match):
-    env = make()
-    env.reset(seed=0)
-    with pytest.raises(error, match=match):
-        env.step(action)
-
-
-def test_unknown_scenario_lists_the_names():
-    with pytest.raises(KeyError) as err:
-        make(scenario="cruise")
-    for name in SCENARIOS:
-        assert name in str(err.value)
 
 
 def test_divergence_terminates_with_a_reason_and_finite_observation():

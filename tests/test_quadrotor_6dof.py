@@ -1,13 +1,10 @@
 """The 6-DOF quadrotor of paper 003: plant, rotor mapping, decoupling, env API, controllers and metrics."""
 
 import dataclasses
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import uavgym  # noqa: F401  (registers the env ids)
 from baselines import controller_names, make_controller
@@ -152,20 +149,6 @@ def test_rmse_and_sdte_match_hand_computation():
 # ---------------------------------------------------------------- env conformance
 
 
-@pytest.mark.parametrize("env_id, scenario", [(ENV_ID, s) for s in sorted(SCENARIOS)] + [(RESIDUAL_ID, "paper")])
-def test_check_env_passes(env_id, scenario):
-    env = gym.make(env_id, scenario=scenario)
-    target = env if env_id == RESIDUAL_ID else env.unwrapped
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        gym_check_env(target, skip_render_check=True)
-        sb3_check_env(target, warn=True)
-    # expected: the unbounded observation Box, and (residual id) gymnasium noting that the env is a wrapper
-    other = [str(w.message) for w in caught
-             if "infinity" not in str(w.message) and "different from the unwrapped" not in str(w.message)]
-    assert other == []
-
-
 def test_spaces_registration_and_experts():
     env = gym.make(ENV_ID)
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
@@ -214,24 +197,6 @@ def test_step_info_disturbance_and_saturation():
     np.testing.assert_array_equal(info["saturated"], [True, True, False, False])
 
 
-def _trajectory(scenario, seed, steps=40):
-    env = gym.make(ENV_ID, scenario=scenario)
-    env.action_space.seed(5)
-    obs, info = env.reset(seed=seed)
-    out = [obs.tobytes()]
-    for _ in range(steps):
-        obs, r, te, tr, info = env.step(env.action_space.sample())
-        out.append((obs.tobytes(), r, te, info["position"].tobytes()))
-        if te or tr:
-            break
-    return out
-
-
-@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
-def test_same_seed_is_bit_identical(scenario):
-    assert _trajectory(scenario, 7) == _trajectory(scenario, 7)
-
-
 def test_randomized_draws_differ_by_seed_and_stay_in_range():
     sc = SCENARIOS["randomized"]
     pos = []
@@ -263,15 +228,6 @@ def test_batch_copies_match_the_single_env():
 
 
 # ---------------------------------------------------------------- bad inputs and episode end
-
-
-@pytest.mark.parametrize("action, error", [(np.zeros(3, np.float32), ValueError), (np.array([0, 0, np.nan, 0]), ValueError),
-                                           (np.array([0, 0, 1.5, 0]), ValueError), ("abcd", TypeError)])
-def test_bad_actions_raise(action, error):
-    env = gym.make(ENV_ID)
-    env.reset(seed=0)
-    with pytest.raises(error):
-        env.step(action)
 
 
 def test_bad_arguments_raise():

@@ -1,14 +1,11 @@
-"""uavgym/QuadrotorDelay-v0 (paper 002): env conformance, determinism, bad inputs, plant, and the controllers'
-defining properties (exact predictor, UDE follows the reference model)."""
+"""uavgym/QuadrotorDelay-v0 (paper 002): the env (the contract every env meets is tests/test_env_contract.py),
+the plant, and the controllers' defining properties (exact predictor, UDE follows the reference model)."""
 
 import dataclasses
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import uavgym  # noqa: F401
 from baselines import controller_names, make_controller
@@ -32,29 +29,6 @@ def make(**kwargs):
 # ---------------------------------------------------------------- conformance
 
 
-def _check(env):
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        gym_check_env(env, skip_render_check=True)
-        sb3_check_env(env, warn=True)
-    # expected: the unbounded observation Box, and (for the residual id) gymnasium noting that it is a wrapper
-    other = [str(w.message) for w in caught
-             if "infinity" not in str(w.message) and "different from the unwrapped" not in str(w.message)]
-    assert other == []
-
-
-@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
-def test_check_env_passes(scenario):
-    _check(make(scenario=scenario).unwrapped)
-
-
-@pytest.mark.parametrize("scenario", ["siso", "paper-hover"])
-def test_check_env_passes_on_the_residual_id(scenario):
-    env = gym.make(RESIDUAL_ID, scenario=scenario)
-    assert type(env.get_wrapper_attr("expert")).__name__ == "PredictorUDE"
-    _check(env)
-
-
 def test_spaces_per_scenario():
     assert make(scenario="siso").action_space.shape == (1,)
     assert make(scenario="siso").observation_space.shape == (5,)
@@ -65,54 +39,19 @@ def test_spaces_per_scenario():
     assert make(scenario="flight").unwrapped.control_spec.dt == 0.0025
 
 
-# ---------------------------------------------------------------- determinism and bad inputs
+# ---------------------------------------------------------------- randomisation and bad values
 
 
-def _trajectory(scenario, seed, steps=60):
-    env = make(scenario=scenario)
-    env.action_space.seed(3)
-    obs, info = env.reset(seed=seed)
-    out = [(obs, info)]
-    for _ in range(steps):
-        obs, r, te, tr, info = env.step(env.action_space.sample() * 0.05)
-        out.append((obs, info, r))
-    return out
-
-
-@pytest.mark.parametrize("scenario", ["randomized", "paper-hover"])
-def test_same_seed_is_bit_identical(scenario):
-    a, b = _trajectory(scenario, 7), _trajectory(scenario, 7)
-    for x, y in zip(a, b):
-        assert x[0].tobytes() == y[0].tobytes()
-        for k in x[1]:
-            np.testing.assert_array_equal(x[1][k], y[1][k], err_msg=k)
-
-
-def test_different_seeds_draw_different_randomized_episodes():
-    a, b = _trajectory("randomized", 0, 30), _trajectory("randomized", 1, 30)
-    assert not np.allclose(a[0][1]["state"], b[0][1]["state"])  # initial state
-    assert not np.allclose(a[-1][1]["disturbance"], b[-1][1]["disturbance"])  # gusts
-
-
-@pytest.mark.parametrize("action, error, match", [
-    (np.zeros(3, np.float32), ValueError, "shape"),
-    (np.zeros((1, 4), np.float32), ValueError, "shape"),
-    (np.array([0, np.nan, 0, 0]), ValueError, "finite"),
-    (np.array([0, 0, 0, 1.5]), ValueError, r"\[-1, 1\]"),
-    ("abcd", TypeError, "numeric"),
-])
-def test_bad_actions_raise(action, error, match):
-    env = make()
-    env.reset(seed=0)
-    with pytest.raises(error, match=match):
-        env.step(action)
-
-
-def test_unknown_scenario_lists_the_names():
-    with pytest.raises(KeyError) as err:
-        make(scenario="hover")
-    for name in SCENARIOS:
-        assert name in str(err.value)
+def test_different_seeds_draw_different_initial_states_and_gusts():
+    infos = []
+    for seed in (0, 1):
+        env = make(scenario="randomized")
+        _, first = env.reset(seed=seed)
+        for _ in range(30):
+            *_, last = env.step(np.zeros(env.action_space.shape, np.float32))
+        infos.append((first, last))
+    assert not np.allclose(infos[0][0]["state"], infos[1][0]["state"])  # initial state
+    assert not np.allclose(infos[0][1]["disturbance"], infos[1][1]["disturbance"])  # gusts
 
 
 def test_bad_scenario_values_raise():

@@ -1,15 +1,13 @@
-"""uavgym/SlungLoad-v0 (paper 004): env conformance, determinism, bad inputs, the plant's physics (energy,
+"""uavgym/SlungLoad-v0 (paper 004): the env (the contract every env meets is
+tests/test_env_contract.py), the plant's physics (energy,
 momentum, cable force, the Lagrange form, the pendulum period) and the observers' and controllers' defining
 properties."""
 
 import dataclasses
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import uavgym  # noqa: F401
 from baselines import controller_names, make_controller
@@ -38,27 +36,6 @@ def f(x, u, w, p=P):
 # ---------------------------------------------------------------- conformance
 
 
-def _check(env):
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        gym_check_env(env, skip_render_check=True)
-        sb3_check_env(env, warn=True)
-    other = [str(w.message) for w in caught
-             if "infinity" not in str(w.message) and "different from the unwrapped" not in str(w.message)]
-    assert other == []
-
-
-@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
-def test_check_env_passes(scenario):
-    _check(make(scenario=scenario).unwrapped)
-
-
-def test_check_env_passes_on_the_residual_id():
-    env = gym.make(RESIDUAL_ID)
-    assert type(env.get_wrapper_attr("expert")).__name__ == "CFOAntiSwing"
-    _check(env)
-
-
 def test_spaces_and_hover_action():
     env = make()
     assert env.unwrapped.scenario.name == "paper"
@@ -78,29 +55,7 @@ def test_spaces_and_hover_action():
     assert info["cable_tension"] == pytest.approx(P.load_mass * P.gravity, rel=1e-12)
 
 
-# ---------------------------------------------------------------- determinism and bad inputs
-
-
-def _trajectory(scenario, seed, steps=60):
-    env = make(scenario=scenario)
-    env.action_space.seed(3)
-    obs, info = env.reset(seed=seed)
-    out = [(obs, info)]
-    for _ in range(steps):
-        obs, r, te, tr, info = env.step(env.action_space.sample() * 0.3)
-        out.append((obs, info, r))
-    return out
-
-
-def test_same_seed_is_bit_identical_and_seeds_differ():
-    a, b = _trajectory("randomized", 7), _trajectory("randomized", 7)
-    for x, y in zip(a, b):
-        assert x[0].tobytes() == y[0].tobytes()
-        for k in x[1]:
-            np.testing.assert_array_equal(x[1][k], y[1][k], err_msg=k)
-    c = _trajectory("randomized", 8, steps=5)
-    assert not np.allclose(a[0][1]["state"][3:5], c[0][1]["state"][3:5])  # initial swing
-    assert not np.allclose(a[3][1]["disturbance"], c[3][1]["disturbance"])
+# ---------------------------------------------------------------- randomisation and bad values
 
 
 def test_randomized_draws_the_payload_and_the_cable_but_tells_the_nominal_model():
@@ -113,20 +68,6 @@ def test_randomized_draws_the_payload_and_the_cable_but_tells_the_nominal_model(
     assert len(masses) == 5 and all(0.1 <= m <= 0.3 for m in masses)
     assert len(lengths) == 5 and all(0.7 <= v <= 1.3 for v in lengths)
     assert env.unwrapped.control_spec.model == P
-
-
-@pytest.mark.parametrize("action, error, match", [
-    (np.zeros(2, np.float32), ValueError, "shape"),
-    (np.zeros((1, 3), np.float32), ValueError, "shape"),
-    (np.array([0, np.nan, 0]), ValueError, "finite"),
-    (np.array([0, 0, 1.5]), ValueError, r"\[-1, 1\]"),
-    ("abc", TypeError, "numeric"),
-])
-def test_bad_actions_raise(action, error, match):
-    env = make()
-    env.reset(seed=0)
-    with pytest.raises(error, match=match):
-        env.step(action)
 
 
 def test_bad_values_raise():

@@ -14,6 +14,13 @@ def require_positive(name: str, value: float | Iterable[float]) -> None:
         raise ValueError(f"{name} must be finite and > 0, got {value!r}")
 
 
+def require_scale_range(name: str, value: tuple[float, float]) -> None:
+    """Raise unless ``value`` is a randomisation range (lo, hi) of factors with 0 <= lo <= hi."""
+    lo, hi = value
+    if not (0 <= lo <= hi):
+        raise ValueError(f"{name} must be (lo, hi) with 0 <= lo <= hi, got {tuple(value)!r}")
+
+
 def check_action(action: object, shape: tuple[int, ...]) -> np.ndarray:
     """Return ``action`` as a float array of ``shape`` with entries in [-1, 1], or raise a clear error."""
     if type(action) is np.ndarray and action.shape == shape and action.dtype.kind == "f":  # the usual case

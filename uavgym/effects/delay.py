@@ -26,6 +26,8 @@ from typing import Sequence
 
 import numpy as np
 
+from uavgym.validation import require_scale_range
+
 REPRESENTABLE_TOL = 1e-9
 """A delay is representable when |h / Ts - round(h / Ts)| <= this (relative to max(1, h / Ts))."""
 
@@ -144,9 +146,7 @@ class TimeDelay:
             arr = np.asarray(value, dtype=float)
             if not np.all(np.isfinite(arr)) or np.any(arr < 0):
                 raise ValueError(f"delay {name} must be finite and >= 0 s, got {value!r}")
-        lo, hi = self.scale
-        if not (0 <= lo <= hi):
-            raise ValueError(f"delay scale must be (lo, hi) with 0 <= lo <= hi, got {self.scale!r}")
+        require_scale_range("delay scale", self.scale)
 
     def _per_channel(self, value: float | tuple[float, ...], channels: int, name: str) -> np.ndarray:
         arr = np.asarray(value, dtype=float)

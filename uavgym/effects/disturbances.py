@@ -3,9 +3,44 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
+
+from uavgym.validation import require_scale_range
+
+
+def draw_amplitudes(amplitude: Sequence[float], scale: tuple[float, float], rng: np.random.Generator,
+                    random_sign: bool = False) -> np.ndarray:
+    """One copy's amplitudes (m,): the nominal ``amplitude`` times one U(lo, hi) factor per channel (no draw
+    when ``scale`` is (1, 1)), then a random sign per channel when ``random_sign``."""
+    a = np.asarray(amplitude, dtype=float)
+    if tuple(scale) != (1.0, 1.0):
+        a = a * rng.uniform(*scale, size=a.shape[0])
+    if random_sign:
+        a = a * rng.choice([-1.0, 1.0], size=a.shape[0])
+    return a
+
+
+class PerCopyParams:
+    """The per-copy half of a random effect: one row ``params[i]`` of drawn parameters per copy, starting at
+    ``nominal`` and redrawn by :meth:`reset` from the spec's ``sample(rng)``. Each effect's state subclasses
+    it and adds its batch-first ``__call__``.
+
+    :param spec: the frozen spec (has ``sample(rng) -> array shaped like nominal``)
+    :param nominal: one copy's parameters before any reset
+    :param num_envs: copies
+    """
+
+    def __init__(self, spec: Any, nominal: np.ndarray, num_envs: int) -> None:
+        self.spec = spec
+        nominal = np.asarray(nominal, dtype=float)
+        self.params = np.tile(nominal, (num_envs,) + (1,) * nominal.ndim)
+
+    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
+        """Redraw the parameters of the copies ``rows``, copy ``rows[j]`` from ``rngs[j]``."""
+        for rng, row in zip(rngs, rows):
+            self.params[row] = self.spec.sample(rng)
 
 
 @dataclass(frozen=True)
@@ -35,9 +70,7 @@ class SinusoidalDisturbance:
         if len(self.frequency) != m or len(self.phase) != m:
             raise ValueError("amplitude, frequency and phase must have one entry per channel")
         for name in ("amplitude_scale", "frequency_scale"):
-            lo, hi = getattr(self, name)
-            if not (0 <= lo <= hi):
-                raise ValueError(f"{name} must be (lo, hi) with 0 <= lo <= hi, got {(lo, hi)!r}")
+            require_scale_range(name, getattr(self, name))
 
     @property
     def channels(self) -> int:
@@ -45,12 +78,10 @@ class SinusoidalDisturbance:
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         """One copy's parameters, shape (3, m): rows amplitude, frequency, phase."""
-        a = np.asarray(self.amplitude, dtype=float)
+        a = draw_amplitudes(self.amplitude, self.amplitude_scale, rng)
         w = np.asarray(self.frequency, dtype=float)
         ph = np.asarray(self.phase, dtype=float)
         m = self.channels
-        if self.amplitude_scale != (1.0, 1.0):
-            a = a * rng.uniform(*self.amplitude_scale, size=m)
         if self.frequency_scale != (1.0, 1.0):
             w = w * rng.uniform(*self.frequency_scale, size=m)
         if self.random_phase:
@@ -58,17 +89,11 @@ class SinusoidalDisturbance:
         return np.stack([a, w, ph])
 
 
-class SinusoidalDisturbanceState:
-    """Per-copy parameters of a :class:`SinusoidalDisturbance` for N copies, evaluated batch-first."""
+class SinusoidalDisturbanceState(PerCopyParams):
+    """Per-copy parameters (3, m) of a :class:`SinusoidalDisturbance` for N copies, evaluated batch-first."""
 
     def __init__(self, spec: SinusoidalDisturbance, num_envs: int) -> None:
-        self.spec = spec
-        self.params = np.zeros((num_envs, 3, spec.channels))
-
-    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Redraw the parameters of the copies ``rows``, copy ``rows[j]`` from ``rngs[j]``."""
-        for rng, row in zip(rngs, rows):
-            self.params[row] = self.spec.sample(rng)
+        super().__init__(spec, np.zeros((3, spec.channels)), num_envs)
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         """d(t) of shape (N, m) for the copies' times ``t`` of shape (N,)."""
@@ -123,9 +148,7 @@ class PowerSinusoidSum:
         if not self.decay_time > 0:
             raise ValueError(f"decay_time must be > 0, got {self.decay_time!r}")
         for name in ("gain_scale", "frequency_scale"):
-            lo, hi = getattr(self, name)
-            if not (0 <= lo <= hi):
-                raise ValueError(f"{name} must be (lo, hi) with 0 <= lo <= hi, got {(lo, hi)!r}")
+            require_scale_range(name, getattr(self, name))
 
     def nominal_gain(self) -> np.ndarray:
         return np.ones(self.channels) if self.gain is None else np.asarray(self.gain, dtype=float)
@@ -153,19 +176,13 @@ class PowerSinusoidSum:
         return g * total
 
 
-class PowerSinusoidSumState:
-    """Per-copy parameters of a :class:`PowerSinusoidSum` for N copies, evaluated batch-first."""
+class PowerSinusoidSumState(PerCopyParams):
+    """Per-copy parameters (3, m) of a :class:`PowerSinusoidSum` for N copies, evaluated batch-first."""
 
     def __init__(self, spec: PowerSinusoidSum, num_envs: int) -> None:
-        self.spec = spec
-        self.params = np.zeros((num_envs, 3, spec.channels))
-        self.params[:, 0] = spec.nominal_gain()
-        self.params[:, 1] = 1.0
-
-    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Redraw the parameters of the copies ``rows``, copy ``rows[j]`` from ``rngs[j]``."""
-        for rng, row in zip(rngs, rows):
-            self.params[row] = self.spec.sample(rng)
+        nominal = np.zeros((3, spec.channels))
+        nominal[0], nominal[1] = spec.nominal_gain(), 1.0
+        super().__init__(spec, nominal, num_envs)
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         """d(t) of shape (N, channels) for the copies' times ``t`` of shape (N,)."""
@@ -189,9 +206,7 @@ class StepDisturbance:
         t = np.asarray(self.time, dtype=float)
         if t.ndim > 0 and t.shape != (len(self.amplitude),):
             raise ValueError("time must be one instant or one per channel")
-        lo, hi = self.amplitude_scale
-        if not (0 <= lo <= hi):
-            raise ValueError(f"amplitude_scale must be (lo, hi) with 0 <= lo <= hi, got {(lo, hi)!r}")
+        require_scale_range("amplitude_scale", self.amplitude_scale)
 
     @property
     def channels(self) -> int:
@@ -199,28 +214,19 @@ class StepDisturbance:
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         """One copy's step heights, shape (m,)."""
-        a = np.asarray(self.amplitude, dtype=float)
-        if self.amplitude_scale != (1.0, 1.0):
-            a = a * rng.uniform(*self.amplitude_scale, size=self.channels)
-        return a
+        return draw_amplitudes(self.amplitude, self.amplitude_scale, rng)
 
 
-class StepDisturbanceState:
-    """Per-copy step heights of a :class:`StepDisturbance` for N copies, evaluated batch-first."""
+class StepDisturbanceState(PerCopyParams):
+    """Per-copy step heights (m,) of a :class:`StepDisturbance` for N copies, evaluated batch-first."""
 
     def __init__(self, spec: StepDisturbance, num_envs: int) -> None:
-        self.spec = spec
-        self.amplitude = np.tile(np.asarray(spec.amplitude, dtype=float), (num_envs, 1))
+        super().__init__(spec, np.asarray(spec.amplitude, dtype=float), num_envs)
         self.time = np.broadcast_to(np.asarray(spec.time, dtype=float), (spec.channels,))
-
-    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Redraw the heights of the copies ``rows``, copy ``rows[j]`` from ``rngs[j]``."""
-        for rng, row in zip(rngs, rows):
-            self.amplitude[row] = self.spec.sample(rng)
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         """d(t) of shape (N, m) for times ``t`` of shape (N,)."""
-        return np.where(t[:, None] >= self.time[None, :] - 1e-12, self.amplitude, 0.0)
+        return np.where(t[:, None] >= self.time[None, :] - 1e-12, self.params, 0.0)
 
 
 @dataclass(frozen=True)
@@ -256,9 +262,7 @@ class FilteredWhiteNoise:
             raise ValueError(f"time_constant must be > 0 s, got {self.time_constant!r}")
         if np.any(np.asarray(self.sigma, dtype=float) < 0):
             raise ValueError(f"sigma must be >= 0, got {self.sigma!r}")
-        lo, hi = self.sigma_scale
-        if not (0 <= lo <= hi):
-            raise ValueError(f"sigma_scale must be (lo, hi) with 0 <= lo <= hi, got {(lo, hi)!r}")
+        require_scale_range("sigma_scale", self.sigma_scale)
 
     @property
     def channels(self) -> int:

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 from scipy.special import erf
+
+from uavgym.effects.disturbances import PerCopyParams, draw_amplitudes
+from uavgym.validation import require_scale_range
 
 
 @dataclass(frozen=True)
@@ -36,9 +38,7 @@ class ErfSensorFault:
             raise ValueError("amplitude and rate must have one entry per channel")
         if np.any(~(np.asarray(self.rate, dtype=float) > 0)):
             raise ValueError(f"rate must be > 0 (1/s), got {self.rate!r}")
-        lo, hi = self.amplitude_scale
-        if not (0 <= lo <= hi):
-            raise ValueError(f"amplitude_scale must be (lo, hi) with 0 <= lo <= hi, got {self.amplitude_scale!r}")
+        require_scale_range("amplitude_scale", self.amplitude_scale)
 
     @property
     def channels(self) -> int:
@@ -46,28 +46,17 @@ class ErfSensorFault:
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         """One copy's amplitudes, shape (m,)."""
-        a = np.asarray(self.amplitude, dtype=float)
-        if self.amplitude_scale != (1.0, 1.0):
-            a = a * rng.uniform(*self.amplitude_scale, size=self.channels)
-        if self.random_sign:
-            a = a * rng.choice([-1.0, 1.0], size=self.channels)
-        return a
+        return draw_amplitudes(self.amplitude, self.amplitude_scale, rng, self.random_sign)
 
 
-class ErfSensorFaultState:
-    """Per-copy amplitudes of an :class:`ErfSensorFault` for N copies, evaluated batch-first."""
+class ErfSensorFaultState(PerCopyParams):
+    """Per-copy amplitudes (m,) of an :class:`ErfSensorFault` for N copies, evaluated batch-first."""
 
     def __init__(self, spec: ErfSensorFault, num_envs: int) -> None:
-        self.spec = spec
-        self.amplitude = np.tile(np.asarray(spec.amplitude, dtype=float), (num_envs, 1))
+        super().__init__(spec, np.asarray(spec.amplitude, dtype=float), num_envs)
         self.rate = np.asarray(spec.rate, dtype=float)
-
-    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Redraw the amplitudes of copies ``rows``, copy ``rows[j]`` from ``rngs[j]``."""
-        for rng, row in zip(rngs, rows):
-            self.amplitude[row] = self.spec.sample(rng)
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         """s(t) of shape (N, m) for the copies' times ``t`` (N,)."""
         tau = np.maximum(t - self.spec.start, 0.0)[:, None]
-        return self.amplitude * erf(self.rate * tau)
+        return self.params * erf(self.rate * tau)

@@ -15,6 +15,9 @@ from typing import Sequence
 
 import numpy as np
 
+from uavgym.effects.disturbances import PerCopyParams, draw_amplitudes
+from uavgym.validation import require_scale_range
+
 FOOT = 0.3048
 """m per ft."""
 KNOT = 1852.0 / 3600.0
@@ -145,9 +148,7 @@ class DrydenTurbulence:
             raise ValueError(f"sigma must be 3 values >= 0 (m/s), got {self.sigma!r}")
         if self.scale is not None and (len(self.scale) != 3 or np.any(~(np.asarray(self.scale) > 0))):
             raise ValueError(f"scale must be 3 values > 0 (m), got {self.scale!r}")
-        lo, hi = self.sigma_scale
-        if not (0 <= lo <= hi):
-            raise ValueError(f"sigma_scale must be (lo, hi) with 0 <= lo <= hi, got {self.sigma_scale!r}")
+        require_scale_range("sigma_scale", self.sigma_scale)
 
     def scales(self) -> tuple[np.ndarray, np.ndarray]:
         """(sigma (3,) m/s, L (3,) m) in use."""
@@ -280,34 +281,23 @@ class DiscreteGust:
             raise ValueError(f"amplitude must have 3 entries (u, v, w) (m/s), got {self.amplitude!r}")
         if not (np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"duration must be > 0 s, got {self.duration!r}")
-        lo, hi = self.amplitude_scale
-        if not (0 <= lo <= hi):
-            raise ValueError(f"amplitude_scale must be (lo, hi) with 0 <= lo <= hi, got {self.amplitude_scale!r}")
+        require_scale_range("amplitude_scale", self.amplitude_scale)
         if self.start_range is not None and not (self.start_range[0] <= self.start_range[1]):
             raise ValueError(f"start_range must be (lo, hi) with lo <= hi, got {self.start_range!r}")
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         """One copy's (A_u, A_v, A_w, t0), shape (4,)."""
-        a = np.asarray(self.amplitude, dtype=float)
-        if self.amplitude_scale != (1.0, 1.0):
-            a = a * rng.uniform(*self.amplitude_scale, size=3)
-        if self.random_sign:
-            a = a * rng.choice([-1.0, 1.0], size=3)
+        a = draw_amplitudes(self.amplitude, self.amplitude_scale, rng, self.random_sign)
         t0 = self.start if self.start_range is None else rng.uniform(*self.start_range)
         return np.concatenate([a, [t0]])
 
 
-class DiscreteGustState:
-    """Per-copy amplitudes and start times of a :class:`DiscreteGust`, evaluated batch-first."""
+class DiscreteGustState(PerCopyParams):
+    """Per-copy amplitudes and start times (A_u, A_v, A_w, t0) of a :class:`DiscreteGust`, evaluated
+    batch-first."""
 
     def __init__(self, spec: DiscreteGust, num_envs: int) -> None:
-        self.spec = spec
-        self.params = np.tile(np.concatenate([np.asarray(spec.amplitude, float), [spec.start]]), (num_envs, 1))
-
-    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Redraw the gusts of copies ``rows``, copy ``rows[j]`` from ``rngs[j]``."""
-        for rng, row in zip(rngs, rows):
-            self.params[row] = self.spec.sample(rng)
+        super().__init__(spec, np.concatenate([np.asarray(spec.amplitude, float), [spec.start]]), num_envs)
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         """The gust (N, 3) (m/s) at the copies' times ``t`` (N,)."""

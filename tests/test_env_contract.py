@@ -1,0 +1,133 @@
+"""The contract every registered env meets, checked over the product of env ids and their scenarios (one
+place for it, so a new plant is covered by adding one line to :data:`PLANTS`): gymnasium's and SB3's
+``check_env``, bit-identical episodes for a seed, different draws for different seeds, clear errors for bad
+actions that leave the env untouched, and an unknown scenario named with the ones that exist."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import uavgym  # noqa: F401  (registers the ids)
+from uavgym.scenarios import fixed_wing, quadrotor_6dof, quadrotor_attitude, quadrotor_delay, slung_load
+
+PLANTS = {
+    "uavgym/QuadrotorAttitude-v0": quadrotor_attitude.SCENARIOS,
+    "uavgym/QuadrotorTrajectory-v0": quadrotor_6dof.SCENARIOS,
+    "uavgym/QuadrotorDelay-v0": quadrotor_delay.SCENARIOS,
+    "uavgym/SlungLoad-v0": slung_load.SCENARIOS,
+    "uavgym/FixedWingAttitude-v0": fixed_wing.SCENARIOS,
+}
+"""Every plain env id -> its scenario table."""
+
+RESIDUAL = {env_id: env_id.replace("-v0", "-Residual-v0") for env_id in PLANTS}
+EVERY_SCENARIO = [(env_id, name) for env_id, table in PLANTS.items() for name in sorted(table)]
+
+
+def test_every_registered_uavgym_id_is_covered():
+    registered = {env_id for env_id in gym.registry if env_id.startswith("uavgym/")}
+    assert registered == set(PLANTS) | set(RESIDUAL.values())
+
+
+def _check(target: gym.Env) -> None:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        gym_check_env(target, skip_render_check=True)
+        sb3_check_env(target, warn=True)
+    # expected: the unbounded observation Box, and (residual ids) gymnasium noting that the env is a wrapper;
+    # anything else the checkers say is a finding
+    other = [str(w.message) for w in caught
+             if "infinity" not in str(w.message) and "different from the unwrapped" not in str(w.message)]
+    assert other == []
+
+
+@pytest.mark.parametrize("env_id, scenario", EVERY_SCENARIO)
+def test_check_env_passes(env_id, scenario):
+    _check(gym.make(env_id, scenario=scenario).unwrapped)
+
+
+@pytest.mark.parametrize("env_id", list(PLANTS))
+def test_check_env_passes_on_the_residual_id(env_id):
+    _check(gym.make(RESIDUAL[env_id]))
+
+
+def test_no_time_limit_is_registered():
+    # every env truncates itself at its scenario's duration, so longer custom scenarios are not cut short
+    for env_id in list(PLANTS) + list(RESIDUAL.values()):
+        assert gym.spec(env_id).max_episode_steps is None, env_id
+
+
+def _episode(env_id: str, scenario: str, seed: int, steps: int = 40) -> list[tuple]:
+    env = gym.make(env_id, scenario=scenario)
+    env.action_space.seed(123)
+    obs, info = env.reset(seed=seed)
+    record = [(obs, 0.0, False, False, info)]
+    for _ in range(steps):
+        out = env.step(0.3 * env.action_space.sample())
+        record.append(out)
+        if out[2] or out[3]:
+            break
+    return record
+
+
+@pytest.mark.parametrize("env_id, scenario", EVERY_SCENARIO)
+def test_same_seed_is_bit_identical(env_id, scenario):
+    a, b = _episode(env_id, scenario, 7), _episode(env_id, scenario, 7)
+    assert len(a) == len(b)
+    for (o1, r1, te1, tr1, i1), (o2, r2, te2, tr2, i2) in zip(a, b):
+        assert o1.dtype == np.float32 and o1.tobytes() == o2.tobytes()
+        assert r1 == r2 and te1 == te2 and tr1 == tr2
+        assert i1.keys() == i2.keys()
+        for k in i1:
+            np.testing.assert_array_equal(i1[k], i2[k], err_msg=k)
+
+
+@pytest.mark.parametrize("env_id", list(PLANTS))
+def test_different_seeds_draw_different_randomized_episodes(env_id):
+    a, b = _episode(env_id, "randomized", 7, steps=5), _episode(env_id, "randomized", 8, steps=5)
+    assert any(x[0].tobytes() != y[0].tobytes() for x, y in zip(a, b))
+
+
+def _bad_actions(n: int) -> list[tuple]:
+    zero = np.zeros(n)
+    nan, inf, big = zero.copy(), zero.copy(), zero.copy()
+    nan[0], inf[-1], big[n // 2] = np.nan, -np.inf, 1.5
+    return [
+        (np.zeros(n - 1, np.float32), ValueError, "shape"),
+        (np.zeros((1, n), np.float32), ValueError, "shape"),
+        (nan, ValueError, "finite"),
+        (inf, ValueError, "finite"),
+        (big, ValueError, r"\[-1, 1\]"),
+        ("a" * n, TypeError, "numeric"),
+        (np.array(["a"] * n), TypeError, "numeric"),
+        (np.array([None] * n, dtype=object), TypeError, "numeric"),
+    ]
+
+
+@pytest.mark.parametrize("env_id", list(PLANTS))
+def test_bad_actions_raise_and_leave_the_env_alone(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    n = env.action_space.shape[0]
+    for action, error, match in _bad_actions(n):
+        with pytest.raises(error, match=match):
+            env.step(action)
+    # the rejected actions did not advance the env: the next step matches a fresh env's first step
+    good = np.linspace(-0.2, 0.2, n).astype(np.float32)
+    obs, reward, *_ = env.step(good)
+    fresh = gym.make(env_id)
+    fresh.reset(seed=0)
+    obs2, reward2, *_ = fresh.step(good)
+    assert obs.tobytes() == obs2.tobytes() and reward == reward2
+
+
+@pytest.mark.parametrize("env_id", list(PLANTS))
+def test_unknown_scenario_lists_the_names(env_id):
+    with pytest.raises(KeyError) as err:
+        gym.make(env_id, scenario="no-such-scenario")
+    assert "no-such-scenario" in str(err.value)
+    for name in PLANTS[env_id]:
+        assert name in str(err.value)
