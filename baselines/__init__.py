@@ -38,6 +38,7 @@ EXPERTS: dict[str, dict[str, str]] = {
     },
     "uavgym/FixedWingAttitude-v0": {
         "paper": "baselines.fixed_wing:ObserverBackstepping",
+        "paper-k1": "baselines.fixed_wing:SlowFaultObserverBackstepping",
         "backstepping": "baselines.fixed_wing:TraditionalBackstepping",
         "pid": "baselines.fixed_wing:CascadedPID",
     },

@@ -270,6 +270,16 @@ class ObserverBackstepping(_Base):
         return self.tau.copy()
 
 
+class SlowFaultObserverBackstepping(ObserverBackstepping):
+    """:class:`ObserverBackstepping` with a slow fault observer, kappa = 1 1/s (**our variant**; the paper's
+    A1 = 10 stays the expert's default). ``uavgym reproduce 001`` shows why it exists: the fault is not
+    observable from the attitude reading, and a fast fault observer takes the gust for a fault, while
+    kappa = 1 tracks all three angles to about the fault's size and recovers from the gust at once."""
+
+    def __init__(self, spec: ControlSpec, num_envs: int = 1, auxiliary: bool = True) -> None:
+        super().__init__(spec, num_envs, fault_gain=1.0, auxiliary=auxiliary)
+
+
 class TraditionalBackstepping(_Base):
     """Paper 001's comparison, "traditional backstepping": the same ke1 = 10, ke2 = 2 and first-order command
     filter (eps_alpha = 0.02 s, ours), the nominal model, and none of the observers or the auxiliary system;

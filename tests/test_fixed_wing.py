@@ -195,8 +195,9 @@ def _run(cls, scenario, steps=None):
     return np.rad2deg(np.array(errs)), np.rad2deg(np.array(est))
 
 
-def test_registry_names_the_three_controllers():
-    assert controller_names(ENV_ID) == ["paper", "backstepping", "pid"]
+def test_registry_names_the_four_controllers():
+    assert controller_names(ENV_ID) == ["paper", "paper-k1", "backstepping", "pid"]
+    assert make_controller(ENV_ID, "paper-k1", make().unwrapped.control_spec).kappa == 1.0
     spec = make().unwrapped.control_spec
     for name in controller_names(ENV_ID):
         assert isinstance(make_controller(ENV_ID, name, spec), Controller)

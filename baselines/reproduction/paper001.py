@@ -37,7 +37,9 @@ from typing import Any, Callable
 import numpy as np
 from gymnasium.utils import seeding
 
-from baselines.fixed_wing import CascadedPID, ObserverBackstepping, TraditionalBackstepping
+from baselines.fixed_wing import (
+    CascadedPID, ObserverBackstepping, SlowFaultObserverBackstepping, TraditionalBackstepping,
+)
 from baselines.reproduction.report import (
     FigureWriter, Table, claim, claims_table, lower, markdown_section, regenerate_intro, results_json, run_paper,
     seconds, text_section,
@@ -51,10 +53,8 @@ PAPER = "001"
 TITLE = "Anti-saturation control of fixed-wing UAVs under disturbances and sensor faults"
 SEED = 0
 TURBULENCE_SEEDS = (0, 1, 2)
-SLOW_FAULT_GAIN = 1.0
-"""kappa (1/s) of the expert variant with a slow fault observer (ours; the paper's A1 = 10 is the default)."""
 CONTROLLERS: dict[str, Callable] = {"paper": ObserverBackstepping,
-                                    "paper-k1": partial(ObserverBackstepping, fault_gain=SLOW_FAULT_GAIN),
+                                    "paper-k1": SlowFaultObserverBackstepping,
                                     "backstepping": TraditionalBackstepping, "pid": CascadedPID}
 LABELS = {"paper": "proposed (kappa = A1 = 10)", "paper-k1": "proposed, kappa = 1 (ours)",
           "backstepping": "traditional backstepping", "pid": "cascaded PID (ours)"}
