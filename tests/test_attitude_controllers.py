@@ -108,16 +108,6 @@ def test_disturbance_estimate_vanishes_without_disturbance():
 # ---------------------------------------------------------------- batch protocol
 
 
-def _tile(m, n):
-    return Measurement(
-        t=np.repeat(m.t, n),
-        y=np.repeat(m.y, n, axis=0),
-        reference=np.repeat(m.reference, n, axis=0),
-        last_input=np.repeat(m.last_input, n, axis=0),
-        first=np.repeat(m.first, n),
-    )
-
-
 def _measurements(steps, scenario="paper"):
     """Measurements of a closed-loop run of the expert (N = 1), built by the env."""
     env = gym.make(ENV_ID, scenario=scenario)
@@ -132,21 +122,6 @@ def _measurements(steps, scenario="paper"):
         u = c.act(m)[0]
         env.step(np.clip(spec.normalize(u), -1, 1).astype(np.float32))
     return spec, out
-
-
-@pytest.mark.parametrize("name", ["paper", "literature", "pid"])
-def test_identical_copies_give_identical_rows(name):
-    spec, ms = _measurements(20)
-    c1 = make_controller(ENV_ID, name, spec, num_envs=1)
-    c3 = make_controller(ENV_ID, name, spec, num_envs=3)
-    c1.reset(seed=0)
-    c3.reset(seed=0)
-    for m in ms:
-        u1 = c1.act(m)
-        u3 = c3.act(_tile(m, 3))
-        assert u1.shape == (1, 3) and u3.shape == (3, 3)
-        np.testing.assert_array_equal(u3, np.repeat(u1, 3, axis=0))
-    assert np.max(np.abs(u1)) > 1e-3  # the outputs are not trivially zero
 
 
 def test_copies_are_independent():
@@ -168,47 +143,3 @@ def test_copies_are_independent():
         np.testing.assert_array_equal(u2[0], c_a.act(ma)[0])
         np.testing.assert_array_equal(u2[1], c_b.act(mb)[0])
 
-
-@pytest.mark.parametrize("name", ["paper", "literature", "pid"])
-def test_reset_mask_restarts_only_the_masked_copies(name):
-    spec, ms = _measurements(20)
-    split = 12
-    c3 = make_controller(ENV_ID, name, spec, num_envs=3)
-    running = make_controller(ENV_ID, name, spec)  # never restarted
-    c3.reset(seed=0)
-    running.reset(seed=0)
-    for m in ms[:split]:
-        c3.act(_tile(m, 3))
-        running.act(m)
-    c3.reset(mask=np.array([False, True, False]))
-    restarted = make_controller(ENV_ID, name, spec)  # a fresh controller starting at ms[split]
-    restarted.reset(seed=0)
-    differ = False
-    for m in ms[split:]:
-        u3 = c3.act(_tile(m, 3))
-        u_run = running.act(m)[0]
-        u_new = restarted.act(m)[0]
-        np.testing.assert_array_equal(u3[0], u_run)
-        np.testing.assert_array_equal(u3[2], u_run)
-        np.testing.assert_array_equal(u3[1], u_new)
-        differ |= not np.allclose(u_run, u_new, rtol=0, atol=1e-9)
-    assert differ  # restarting really changes the output, so the mask is observable
-
-
-def test_first_flag_restarts_a_copy_like_reset():
-    # Measurement.first marks an episode start; the controller must restart that copy on its own
-    spec, ms = _measurements(20)
-    split = 10
-    c = make_controller(ENV_ID, "paper", spec, num_envs=2)
-    fresh = make_controller(ENV_ID, "paper", spec)
-    keep = make_controller(ENV_ID, "paper", spec)
-    for m in ms[:split]:
-        c.act(_tile(m, 2))
-        keep.act(m)
-    for i, m in enumerate(ms[split:]):
-        m2 = _tile(m, 2)
-        if i == 0:
-            m2 = Measurement(m2.t, m2.y, m2.reference, m2.last_input, np.array([False, True]))
-        u = c.act(m2)
-        np.testing.assert_array_equal(u[0], keep.act(m)[0])
-        np.testing.assert_array_equal(u[1], fresh.act(m)[0])

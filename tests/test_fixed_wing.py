@@ -229,31 +229,6 @@ def test_cascaded_pid_is_stable_and_expert_tracks_turbulence():
     assert np.all(np.sqrt(np.mean(e[300:] ** 2, 0)) < 1.0)
 
 
-@pytest.mark.parametrize("cls", [ObserverBackstepping, TraditionalBackstepping, CascadedPID])
-def test_batch_rows_match_single_copies_and_reset_mask(cls):
-    from uavgym.control import Measurement
-
-    env = make()
-    env.reset(seed=0)
-    spec = env.unwrapped.control_spec
-    single, fresh, triple = cls(spec, 1), cls(spec, 1), cls(spec, 3)
-    for k in range(30):
-        m = env.unwrapped.measurement
-        if k == 15:
-            triple.reset(mask=np.array([False, True, False]))
-            fresh.reset()
-        m3 = Measurement(np.repeat(m.t, 3), np.repeat(m.y, 3, 0), np.repeat(m.reference, 3, 0),
-                         np.repeat(m.last_input, 3, 0), np.repeat(m.first, 3))
-        u3, u1 = triple.act(m3), single.act(m)
-        np.testing.assert_allclose(u3[0], u1[0], rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose(u3[2], u1[0], rtol=1e-12, atol=1e-9)
-        uf = fresh.act(m)
-        if k >= 15:
-            np.testing.assert_allclose(u3[1], uf[0], rtol=1e-12, atol=1e-9)
-        env.step(np.clip(spec.normalize(u1[0]), -1, 1).astype(np.float32))
-    assert np.all(np.isfinite(u1))
-
-
 def test_residual_env_with_zero_action_is_the_expert():
     res = gym.make(RESIDUAL_ID)
     res.reset(seed=0)

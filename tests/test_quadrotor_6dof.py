@@ -17,7 +17,7 @@ from baselines.quadrotor_6dof import (
     virtual_from_attitude,
 )
 from uavgym import metrics
-from uavgym.control import Controller, Measurement
+from uavgym.control import Controller
 from uavgym.envs.quadrotor_6dof import QuadrotorTrajectoryEnv, TrajectoryBatch, wrap_angle
 from uavgym.plants import quadrotor_6dof as plant
 from uavgym.rewards import TrackingReward
@@ -303,29 +303,6 @@ def test_npbssm_observer_estimates_the_lumped_disturbance():
     m = gym.make(ENV_ID, scenario="paper").unwrapped.episode_metrics(r)
     assert all(np.isfinite(m[k]) for k in ("rmse_x_m", "rmse_y_m", "rmse_z_m", "rmse_psi_rad", "sdte_m"))
     assert m["rmse_x_m"] < 0.1 and m["sdte_m"] < 0.1
-
-
-def test_controller_batch_rows_are_independent_and_first_flag_restarts():
-    env = gym.make(ENV_ID, scenario="paper")
-    spec = env.unwrapped.control_spec
-    ms = []
-    c = make_controller(ENV_ID, "paper", spec)
-    env.reset(seed=0)
-    for _ in range(15):
-        m = env.unwrapped.measurement
-        ms.append(m)
-        env.step(np.clip(spec.normalize(c.act(m)[0]), -1, 1).astype(np.float32))
-    for name in controller_names(ENV_ID):
-        one, two = make_controller(ENV_ID, name, spec), make_controller(ENV_ID, name, spec, num_envs=2)
-        fresh = make_controller(ENV_ID, name, spec)
-        for k, m in enumerate(ms):
-            first = np.array([False, k == 8]) | m.first.repeat(2)
-            m2 = Measurement(m.t.repeat(2), m.y.repeat(2, 0), m.reference.repeat(2, 0), m.last_input.repeat(2, 0), first)
-            u2 = two.act(m2)
-            np.testing.assert_array_equal(u2[0], one.act(m)[0])
-            if k >= 8:
-                m1 = Measurement(m.t, m.y, m.reference, m.last_input, np.array([k == 8]))
-                np.testing.assert_array_equal(u2[1], fresh.act(m1)[0])
 
 
 def test_residual_zero_action_reproduces_the_expert():

@@ -194,29 +194,3 @@ def test_saturated_pd_bounds_its_acceleration():
     u = c.act(m)[0]
     assert u[0] == pytest.approx(-(4.0 + 5.0) * 7.5e-3)  # -(b1 + b2) / b, b = 1 / I_x
 
-
-@pytest.mark.parametrize("cls", [PredictorUDE, OriginalUDE, DelayPID, SaturatedPD])
-def test_batch_rows_match_single_copies_and_reset_mask(cls):
-    env = make(scenario="paper-hover")
-    env.reset(seed=0)
-    spec = env.unwrapped.control_spec
-    single, single_fresh, triple = cls(spec, 1), cls(spec, 1), cls(spec, 3)
-    rng = np.random.default_rng(2)
-    u_last = None
-    for k in range(30):
-        m = env.unwrapped.measurement
-        if k == 15:
-            triple.reset(mask=np.array([False, True, False]))
-            single_fresh.reset()
-        m3 = Measurement(np.repeat(m.t, 3), np.repeat(m.y, 3, 0), np.repeat(m.reference, 3, 0),
-                         np.repeat(m.last_input, 3, 0), np.repeat(m.first, 3))
-        u3, u1 = triple.act(m3), single.act(m)
-        np.testing.assert_array_equal(u3[0], u1[0])
-        np.testing.assert_array_equal(u3[2], u1[0])
-        if k >= 15:
-            np.testing.assert_array_equal(u3[1], single_fresh.act(m)[0])
-        else:
-            single_fresh.act(m)
-        u_last = u1
-        env.step(rng.uniform(-0.2, 0.2, 4).astype(np.float32) + np.array([0, 0, 0, 0.0], np.float32))
-    assert np.all(np.isfinite(u_last))

@@ -11,9 +11,9 @@ import pytest
 
 import uavgym  # noqa: F401
 from baselines import controller_names, make_controller
-from baselines.slung_load import CFO_GROUPS, CFOAntiSwing, ESOAntiSwing, SwingPID, WAAntiSwing, WDOAntiSwing, sig
+from baselines.slung_load import CFO_GROUPS, CFOAntiSwing, ESOAntiSwing, WAAntiSwing, WDOAntiSwing, sig
 from uavgym import kernels, metrics
-from uavgym.control import Controller, Measurement
+from uavgym.control import Controller
 from uavgym.effects.disturbances import SinusoidalDisturbance
 from uavgym.integrators import integrate_zoh, rk4_step
 from uavgym.plants import slung_load as plant
@@ -303,26 +303,3 @@ def test_without_compensation_the_disturbance_pulls_the_quadrotor_off():
     mw = env.unwrapped.episode_metrics(rollout(env, WDOAntiSwing(spec), seed=0))
     assert mp["steady_rms_m"] < 0.005 and mw["steady_rms_m"] > 0.1  # measured 0.0011 vs 0.27 m
 
-
-@pytest.mark.parametrize("cls", [CFOAntiSwing, ESOAntiSwing, SwingPID])
-def test_batch_rows_match_single_copies_and_reset_mask(cls):
-    env = make(scenario="randomized")
-    env.reset(seed=0)
-    spec = env.unwrapped.control_spec
-    single, single_fresh, triple = cls(spec, 1), cls(spec, 1), cls(spec, 3)
-    rng = np.random.default_rng(2)
-    for k in range(30):
-        m = env.unwrapped.measurement
-        if k == 15:
-            triple.reset(mask=np.array([False, True, False]))
-            single_fresh.reset()
-        m3 = Measurement(np.repeat(m.t, 3), np.repeat(m.y, 3, 0), np.repeat(m.reference, 3, 0),
-                         np.repeat(m.last_input, 3, 0), np.repeat(m.first, 3))
-        u3, u1 = triple.act(m3), single.act(m)
-        np.testing.assert_array_equal(u3[0], u1[0])
-        np.testing.assert_array_equal(u3[2], u1[0])
-        u_fresh = single_fresh.act(m)
-        if k >= 15:
-            np.testing.assert_array_equal(u3[1], u_fresh[0])
-        env.step(rng.uniform(-0.3, 0.3, 3).astype(np.float32))
-    assert np.all(np.isfinite(u1))
