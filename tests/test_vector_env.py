@@ -444,28 +444,20 @@ def test_trajectory_vector_env_matches_sync_vector_env(env_id, mode):
     assert _compare_with_sync(env_id, mode, steps=45, scenario=short) >= 2
 
 
-@pytest.mark.parametrize("env_id", ["uavgym/QuadrotorDelay-v0", "uavgym/QuadrotorDelay-Residual-v0"])
+SHORT_RANDOMIZED = {
+    "uavgym/QuadrotorDelay-v0": "uavgym.scenarios.quadrotor_delay",
+    "uavgym/SlungLoad-v0": "uavgym.scenarios.slung_load",
+    "uavgym/FixedWingAttitude-v0": "uavgym.scenarios.fixed_wing",
+}
+"""Plain env id -> its scenarios module; the test runs its `randomized` scenario cut to 0.2 s, so that the
+45 steps cross at least two autoresets."""
+
+
+@pytest.mark.parametrize("env_id", [i for base in SHORT_RANDOMIZED for i in (base, base.replace("-v0", "-Residual-v0"))])
 @pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
-def test_delay_vector_env_matches_sync_vector_env(env_id, mode):
-    from uavgym.scenarios.quadrotor_delay import get_scenario as delay_scenario
+def test_vector_env_matches_sync_vector_env_on_the_other_plants(env_id, mode):
+    import importlib
 
-    short = dataclasses.replace(delay_scenario("randomized"), name="short-randomized", duration=0.2)
-    assert _compare_with_sync(env_id, mode, steps=45, scenario=short) >= 2
-
-
-@pytest.mark.parametrize("env_id", ["uavgym/SlungLoad-v0", "uavgym/SlungLoad-Residual-v0"])
-@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
-def test_slung_load_vector_env_matches_sync_vector_env(env_id, mode):
-    from uavgym.scenarios.slung_load import get_scenario as slung_load_scenario
-
-    short = dataclasses.replace(slung_load_scenario("randomized"), name="short-randomized", duration=0.2)
-    assert _compare_with_sync(env_id, mode, steps=45, scenario=short) >= 2
-
-
-@pytest.mark.parametrize("env_id", ["uavgym/FixedWingAttitude-v0", "uavgym/FixedWingAttitude-Residual-v0"])
-@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
-def test_fixed_wing_vector_env_matches_sync_vector_env(env_id, mode):
-    from uavgym.scenarios.fixed_wing import get_scenario as fixed_wing_scenario
-
-    short = dataclasses.replace(fixed_wing_scenario("randomized"), name="short-randomized", duration=0.2)
+    scenarios = importlib.import_module(SHORT_RANDOMIZED[env_id.replace("-Residual-v0", "-v0")])
+    short = dataclasses.replace(scenarios.get_scenario("randomized"), name="short-randomized", duration=0.2)
     assert _compare_with_sync(env_id, mode, steps=45, scenario=short) >= 2
