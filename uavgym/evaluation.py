@@ -33,7 +33,8 @@ def paired_difference(values: np.ndarray, reference: np.ndarray, confidence: flo
     values, reference = np.asarray(values, dtype=float), np.asarray(reference, dtype=float)
     if values.shape != reference.shape or values.ndim != 1 or values.size == 0:
         raise ValueError(f"need two equal-length 1-D samples, got {values.shape} and {reference.shape}")
-    d = values - reference
+    with np.errstate(invalid="ignore"):  # inf - inf (neither converged) is NaN on purpose: reported as "—"
+        d = values - reference
     mean = float(np.mean(d))
     n = d.size
     if n > 1 and np.all(np.isfinite(d)):
