@@ -51,6 +51,7 @@ from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.effects.saturation import saturate
 from uavgym.envs.quadrotor_6dof import wrap_angle
 from uavgym.plants.quadrotor_6dof import QuadrotorParams, accelerations, gyroscopic_terms, inputs_to_thrusts, thrusts_to_inputs
+from uavgym.validation import require_nonnegative, require_positive
 
 MAX_TILT_COMMAND = 0.6
 """|phi_d|, |theta_d| are saturated at this (rad, ~34 deg): our choice, half the env's 1.2 rad bound."""
@@ -320,8 +321,7 @@ class ObserverGains:
 
     def __post_init__(self) -> None:
         for name in ("iota", "zeta", "eta", "beta", "k_l", "k_r"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"observer gain {name} must be > 0, got {getattr(self, name)!r}")
+            require_positive(f"observer gain {name}", getattr(self, name))
         if not (0 < self.l < 1 and 0 < self.r < 1):
             raise ValueError(f"observer powers must satisfy 0 < l, r < 1 (paper 003), got l={self.l!r}, r={self.r!r}")
 
@@ -389,8 +389,7 @@ class NPBSSMGains(LoopGains):
 
     def __post_init__(self) -> None:
         for name in ("k1", "k2", "Tc", "v1", "v2"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"NPBSSM gain {name} must be > 0, got {getattr(self, name)!r}")
+            require_positive(f"NPBSSM gain {name}", getattr(self, name))
         if not 1 < self.alpha < 2:
             raise ValueError(f"alpha must lie in (1, 2) (paper 003), got {self.alpha!r}")
         if not 0 < self.gamma < 1:
@@ -506,10 +505,10 @@ class BacksteppingGains6(LoopGains):
 
     def _check(self) -> None:
         for name, value in vars(self).items():
-            if isinstance(value, float) and not value >= 0:
-                raise ValueError(f"gain {name} must be >= 0, got {value!r}")
-        if not (self.c1 > 0 and self.c2 > 0):
-            raise ValueError(f"c1 and c2 must be > 0, got {self.c1!r}, {self.c2!r}")
+            if isinstance(value, float):
+                require_nonnegative(f"gain {name}", value)
+        require_positive("c1", self.c1)
+        require_positive("c2", self.c2)
 
     def __post_init__(self) -> None:
         self._check()

@@ -30,6 +30,7 @@ from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.effects.delay import DelayLine, delay_steps
 from uavgym.effects.saturation import saturate
 from uavgym.scenarios.quadrotor_delay import DelayModel
+from uavgym.validation import require_positive
 
 MIN_TILT_COSINE = 0.5
 """cos(phi) cos(theta) is clipped below at this in the thrust's tilt compensation (our choice)."""
@@ -200,8 +201,8 @@ class PredictorUDE(_AxisController):
         m = self.m
         self.omega_c = np.broadcast_to(np.asarray(model.omega_c if omega_c is None else omega_c, float), (m,)).copy()
         self.Tf = np.broadcast_to(np.asarray(model.filter_time if filter_time is None else filter_time, float), (m,)).copy()
-        if np.any(self.omega_c <= 0) or np.any(self.Tf <= 0):
-            raise ValueError(f"omega_c and T_f must be > 0, got {self.omega_c.tolist()} and {self.Tf.tolist()}")
+        require_positive("omega_c (rad/s)", self.omega_c)
+        require_positive("T_f (s)", self.Tf)
         if self.use_predictor:
             self.d1 = delay_steps(model.input_delay, self.dt)
             self.d2 = delay_steps(model.output_delay, self.dt)

@@ -57,6 +57,7 @@ import numpy as np
 from baselines.observers import CompensationFunctionObserver, ExtendedStateObserver
 from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.plants import slung_load as plant
+from uavgym.validation import require_positive
 
 CFO_GROUPS: dict[str, dict[str, float]] = {
     "G1": {"n1": 2.0, "n2": 20.0, "eta1": 0.1, "eta2": 2.0},
@@ -137,9 +138,8 @@ class EnergyAntiSwing:
             raise ValueError(f"r must lie in (0, 1], got {r!r}")
         if observer_start not in ("measured", "zero"):
             raise ValueError(f"observer_start must be 'measured' or 'zero', got {observer_start!r}")
-        for name, v in (("kp", kp), ("kd", kd), ("e_ref", e_ref)):
-            if not v > 0:
-                raise ValueError(f"{name} must be > 0, got {v!r}")
+        for name, v in (("kp (N/m)", kp), ("kd (N s/m)", kd), ("e_ref (m)", e_ref)):
+            require_positive(name, v)
         self.spec, self.num_envs, self.dt = spec, num_envs, float(spec.dt)
         self.r = float(r)
         self.rv = self.r if velocity_power is None else float(velocity_power)

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavgym.validation import require_positive
+
 
 @dataclass(frozen=True)
 class Sinusoid:
@@ -52,8 +54,7 @@ class SmoothStep:
     rise_time: float = 0.1
 
     def __post_init__(self) -> None:
-        if not self.rise_time > 0:
-            raise ValueError(f"rise_time must be positive, got {self.rise_time!r}")
+        require_positive("rise_time (s)", self.rise_time)
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         a = np.asarray(self.amplitude, dtype=float)
@@ -156,8 +157,7 @@ class SquareWave:
     t_start: float = 1.0
 
     def __post_init__(self) -> None:
-        if not self.period > 0:
-            raise ValueError(f"period must be positive, got {self.period!r}")
+        require_positive("period (s)", self.period)
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         a = np.asarray(self.amplitude, dtype=float)
@@ -186,8 +186,7 @@ class ErfReference:
     def __post_init__(self) -> None:
         if len(self.rate) != len(self.amplitude):
             raise ValueError("amplitude and rate must have one entry per channel")
-        if np.any(~(np.asarray(self.rate, dtype=float) > 0)):
-            raise ValueError(f"rate must be > 0 (1/s), got {self.rate!r}")
+        require_positive("rate (1/s)", self.rate)
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         from scipy.special import erf

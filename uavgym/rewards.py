@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavgym.validation import require_nonnegative, require_positive
+
 
 ERROR_SHAPES = ("quadratic", "log")
 
@@ -36,13 +38,11 @@ class TrackingReward:
     error_shape: str = "quadratic"
 
     def __post_init__(self) -> None:
-        if not self.error_scale > 0:
-            raise ValueError(f"error_scale must be > 0, got {self.error_scale!r}")
+        require_positive("error_scale", self.error_scale)
         if self.error_shape not in ERROR_SHAPES:
             raise ValueError(f"error_shape must be one of {ERROR_SHAPES}, got {self.error_shape!r}")
         for name in ("effort", "saturation", "termination_penalty"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+            require_nonnegative(name, getattr(self, name))
 
     def error_cost(self, error: np.ndarray) -> np.ndarray:
         """c(e) per copy for errors of shape (N, m)."""

@@ -14,11 +14,22 @@ def require_positive(name: str, value: float | Iterable[float]) -> None:
         raise ValueError(f"{name} must be finite and > 0, got {value!r}")
 
 
-def require_scale_range(name: str, value: tuple[float, float]) -> None:
-    """Raise unless ``value`` is a randomisation range (lo, hi) of factors with 0 <= lo <= hi."""
+def require_nonnegative(name: str, value: float | Iterable[float]) -> None:
+    """Raise unless every entry of ``value`` is a finite number >= 0."""
+    arr = np.asarray(value, dtype=float)
+    if arr.size == 0 or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+
+
+def require_scale_range(name: str, value: tuple[float, float], low: float | None = 0.0, strict: bool = False) -> None:
+    """Raise unless ``value`` is a finite randomisation range (lo, hi) with lo <= hi and lo >= ``low``
+    (lo > ``low`` when ``strict``). Factors on disturbances: ``low = 0``; factors on a physical parameter
+    (a mass, a gain): ``strict=True``; None allows any lo (a signed slope)."""
     lo, hi = value
-    if not (0 <= lo <= hi):
-        raise ValueError(f"{name} must be (lo, hi) with 0 <= lo <= hi, got {tuple(value)!r}")
+    above = low is None or (lo > low if strict else lo >= low)
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi and above):
+        bound = "" if low is None else f" and lo {'>' if strict else '>='} {low:g}"
+        raise ValueError(f"{name} must be (lo, hi) with lo <= hi{bound}, got {tuple(value)!r}")
 
 
 def check_action(action: object, shape: tuple[int, ...]) -> np.ndarray:

@@ -7,7 +7,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from uavgym.validation import require_scale_range
+from uavgym.validation import require_nonnegative, require_positive, require_scale_range
 
 
 def draw_amplitudes(amplitude: Sequence[float], scale: tuple[float, float], rng: np.random.Generator,
@@ -145,8 +145,7 @@ class PowerSinusoidSum:
             raise ValueError(f"channels must be a positive integer, got {self.channels!r}")
         if self.gain is not None and len(self.gain) != self.channels:
             raise ValueError(f"gain must have {self.channels} entries, got {self.gain!r}")
-        if not self.decay_time > 0:
-            raise ValueError(f"decay_time must be > 0, got {self.decay_time!r}")
+        require_positive("decay_time", self.decay_time)
         for name in ("gain_scale", "frequency_scale"):
             require_scale_range(name, getattr(self, name))
 
@@ -258,10 +257,8 @@ class FilteredWhiteNoise:
     sigma_scale: tuple[float, float] = (1.0, 1.0)
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.time_constant) and self.time_constant > 0):
-            raise ValueError(f"time_constant must be > 0 s, got {self.time_constant!r}")
-        if np.any(np.asarray(self.sigma, dtype=float) < 0):
-            raise ValueError(f"sigma must be >= 0, got {self.sigma!r}")
+        require_positive("time_constant (s)", self.time_constant)
+        require_nonnegative("sigma", self.sigma)
         require_scale_range("sigma_scale", self.sigma_scale)
 
     @property

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.special import erf
 
 from uavgym.effects.disturbances import PerCopyParams, draw_amplitudes
-from uavgym.validation import require_scale_range
+from uavgym.validation import require_positive, require_scale_range
 
 
 @dataclass(frozen=True)
@@ -36,8 +36,7 @@ class ErfSensorFault:
     def __post_init__(self) -> None:
         if len(self.rate) != len(self.amplitude):
             raise ValueError("amplitude and rate must have one entry per channel")
-        if np.any(~(np.asarray(self.rate, dtype=float) > 0)):
-            raise ValueError(f"rate must be > 0 (1/s), got {self.rate!r}")
+        require_positive("rate (1/s)", self.rate)
         require_scale_range("amplitude_scale", self.amplitude_scale)
 
     @property

@@ -16,7 +16,7 @@ from typing import Sequence
 import numpy as np
 
 from uavgym.effects.disturbances import PerCopyParams, draw_amplitudes
-from uavgym.validation import require_scale_range
+from uavgym.validation import require_positive, require_scale_range
 
 FOOT = 0.3048
 """m per ft."""
@@ -142,8 +142,7 @@ class DrydenTurbulence:
 
     def __post_init__(self) -> None:
         dryden_scales(self.altitude, self.intensity)  # checks intensity and altitude
-        if not (np.isfinite(self.airspeed) and self.airspeed > 0):
-            raise ValueError(f"airspeed must be > 0 m/s, got {self.airspeed!r}")
+        require_positive("airspeed (m/s)", self.airspeed)
         if self.sigma is not None and (len(self.sigma) != 3 or np.any(np.asarray(self.sigma) < 0)):
             raise ValueError(f"sigma must be 3 values >= 0 (m/s), got {self.sigma!r}")
         if self.scale is not None and (len(self.scale) != 3 or np.any(~(np.asarray(self.scale) > 0))):
@@ -279,8 +278,7 @@ class DiscreteGust:
     def __post_init__(self) -> None:
         if len(self.amplitude) != 3:
             raise ValueError(f"amplitude must have 3 entries (u, v, w) (m/s), got {self.amplitude!r}")
-        if not (np.isfinite(self.duration) and self.duration > 0):
-            raise ValueError(f"duration must be > 0 s, got {self.duration!r}")
+        require_positive("duration (s)", self.duration)
         require_scale_range("amplitude_scale", self.amplitude_scale)
         if self.start_range is not None and not (self.start_range[0] <= self.start_range[1]):
             raise ValueError(f"start_range must be (lo, hi) with lo <= hi, got {self.start_range!r}")

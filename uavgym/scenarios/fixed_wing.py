@@ -33,7 +33,7 @@ from uavgym.plants.fixed_wing import FixedWingParams
 from uavgym.plants.fixed_wing_model import FixedWingModel
 from uavgym.references import ErfReference
 from uavgym.scenarios import lookup
-from uavgym.validation import require_positive
+from uavgym.validation import require_nonnegative, require_positive
 
 
 def _deg(*values: float) -> tuple[float, ...]:
@@ -88,8 +88,10 @@ class FixedWingScenario:
         require_positive("convergence_band (rad)", self.convergence_band)
         if len(self.initial_attitude) != 3:
             raise ValueError(f"initial_attitude must be (alpha, beta, mu) in rad, got {self.initial_attitude!r}")
-        if self.initial_spread is not None and (len(self.initial_spread) != 3 or min(self.initial_spread) < 0):
-            raise ValueError(f"initial_spread must be 3 values >= 0 (rad), got {self.initial_spread!r}")
+        if self.initial_spread is not None:
+            if len(self.initial_spread) != 3:
+                raise ValueError(f"initial_spread must be 3 values (rad), got {self.initial_spread!r}")
+            require_nonnegative("initial_spread (rad)", self.initial_spread)
         if self.output_limit is not None:
             if len(self.output_limit) != 3:
                 raise ValueError(f"output_limit must have 3 entries (rad), got {self.output_limit!r}")

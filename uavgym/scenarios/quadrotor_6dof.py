@@ -33,14 +33,7 @@ import numpy as np
 from uavgym.effects.disturbances import PowerSinusoidSum
 from uavgym.references import RampSinusoid
 from uavgym.scenarios import lookup
-from uavgym.validation import require_positive
-
-
-def _check_range(name: str, value: tuple[float, float], low: float | None = 0.0) -> None:
-    lo, hi = value
-    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi and (low is None or lo >= low)):
-        bound = "" if low is None else f" and lo >= {low:g}"
-        raise ValueError(f"{name} must be (lo, hi) with lo <= hi{bound}, got {value!r}")
+from uavgym.validation import require_nonnegative, require_positive, require_scale_range
 
 
 @dataclass(frozen=True)
@@ -97,16 +90,12 @@ class TrajectoryScenario:
         if self.disturbance is not None and self.disturbance.channels != 6:
             raise ValueError(f"the disturbance must have 6 channels d1..d6, got {self.disturbance.channels}")
         for name in ("mass_scale", "inertia_scale"):
-            lo, _ = getattr(self, name)
-            _check_range(name, getattr(self, name))
-            if not lo > 0:
-                raise ValueError(f"{name} must be (lo, hi) with 0 < lo <= hi, got {getattr(self, name)!r}")
+            require_scale_range(name, getattr(self, name), strict=True)
         for name in ("reference_amplitude_scale", "reference_frequency_scale"):
-            _check_range(name, getattr(self, name))
-        _check_range("reference_slope_scale", self.reference_slope_scale, low=None)
+            require_scale_range(name, getattr(self, name))
+        require_scale_range("reference_slope_scale", self.reference_slope_scale, low=None)
         for name in ("initial_position_spread", "initial_attitude_spread", "reference_yaw_offset_spread"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+            require_nonnegative(name, getattr(self, name))
         if not 0 <= self.steady_state_from < self.duration:
             raise ValueError(f"steady_state_from must lie in [0, duration), got {self.steady_state_from!r}")
 

@@ -25,7 +25,7 @@ import numpy as np
 from uavgym.effects.disturbances import SinusoidalDisturbance
 from uavgym.references import Sinusoid, SmoothStep
 from uavgym.scenarios import lookup
-from uavgym.validation import require_positive
+from uavgym.validation import require_nonnegative, require_positive, require_scale_range
 
 
 @dataclass(frozen=True)
@@ -66,11 +66,9 @@ class AttitudeScenario:
         require_positive("duration (s)", self.duration)
         require_positive("control_period (s)", self.control_period)
         require_positive("physics_step (s)", self.physics_step)
-        lo, hi = self.inertia_scale
-        if not (0 < lo <= hi):
-            raise ValueError(f"inertia_scale must be (lo, hi) with 0 < lo <= hi, got {self.inertia_scale!r}")
-        if self.initial_attitude_spread < 0 or self.initial_rate_spread < 0:
-            raise ValueError("initial spreads must be >= 0")
+        require_scale_range("inertia_scale", self.inertia_scale, strict=True)
+        require_nonnegative("initial_attitude_spread (rad)", self.initial_attitude_spread)
+        require_nonnegative("initial_rate_spread (rad/s)", self.initial_rate_spread)
 
     @property
     def num_steps(self) -> int:

@@ -40,7 +40,7 @@ from uavgym.effects.disturbances import FilteredWhiteNoise, StepDisturbance
 from uavgym.plants.quadrotor_delay import DoubleIntegratorParams, QuadrotorParams
 from uavgym.references import SquareWave, Steps
 from uavgym.scenarios import lookup
-from uavgym.validation import require_positive
+from uavgym.validation import require_nonnegative, require_positive, require_scale_range
 
 Plant = DoubleIntegratorParams | QuadrotorParams
 
@@ -133,11 +133,9 @@ class DelayScenario:
             value = getattr(self, name)
             if value is not None and len(value) != n:
                 raise ValueError(f"{name} must have {n} entries ({', '.join(self.plant.state_names)}), got {value!r}")
-        if self.initial_spread is not None and np.any(np.asarray(self.initial_spread) < 0):
-            raise ValueError("initial_spread must be >= 0")
-        lo, hi = self.gain_scale
-        if not (0 < lo <= hi):
-            raise ValueError(f"gain_scale must be (lo, hi) with 0 < lo <= hi, got {self.gain_scale!r}")
+        if self.initial_spread is not None:
+            require_nonnegative("initial_spread", self.initial_spread)
+        require_scale_range("gain_scale", self.gain_scale, strict=True)
         for name, effect in (("gust", self.gust), ("load", self.load)):
             if effect is not None and effect.channels != m:
                 raise ValueError(f"{name} must have {m} channels, got {effect.channels}")

@@ -33,7 +33,7 @@ from uavgym.effects.disturbances import SinusoidalDisturbance
 from uavgym.plants.slung_load import STATE_NAMES, SlungLoadParams
 from uavgym.references import Sinusoid, Steps
 from uavgym.scenarios import lookup
-from uavgym.validation import require_positive
+from uavgym.validation import require_nonnegative, require_positive, require_scale_range
 
 
 @dataclass(frozen=True)
@@ -78,16 +78,14 @@ class SlungLoadScenario:
             value = getattr(self, name)
             if value is not None and len(value) != n:
                 raise ValueError(f"{name} must have {n} entries ({', '.join(STATE_NAMES)}), got {value!r}")
-        if self.initial_spread is not None and np.any(np.asarray(self.initial_spread) < 0):
-            raise ValueError(f"initial_spread must be >= 0, got {self.initial_spread!r}")
+        if self.initial_spread is not None:
+            require_nonnegative("initial_spread", self.initial_spread)
         if not all(abs(v) < np.pi / 2 for v in self.initial_state[3:5]):
             raise ValueError(
                 f"the initial swing angles must lie in (-pi/2, pi/2) (Assumption 2), got {self.initial_state[3:5]!r}"
             )
         for name in ("load_mass_scale", "cable_length_scale"):
-            lo, hi = getattr(self, name)
-            if not (0 < lo <= hi):
-                raise ValueError(f"{name} must be (lo, hi) with 0 < lo <= hi, got {(lo, hi)!r}")
+            require_scale_range(name, getattr(self, name), strict=True)
         if self.disturbance is not None and self.disturbance.channels != 3:
             raise ValueError(f"disturbance must have 3 channels (d_x, d_y, d_z), got {self.disturbance.channels}")
 
