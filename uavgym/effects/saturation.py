@@ -20,3 +20,11 @@ def saturate(u: np.ndarray, limit: np.ndarray | float) -> np.ndarray:
 def saturated(u: np.ndarray, limit: np.ndarray | float) -> np.ndarray:
     """Boolean mask of the entries of ``u`` that the saturation clips (|u_i| >= limit)."""
     return np.abs(u) >= np.asarray(limit, dtype=float)
+
+
+def saturate_about(u: np.ndarray, center: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The saturation for an input range [center - half, center + half] that is not symmetric about zero
+    (thrusts, forces with gravity trim): ``center + saturate(u - center, half)``, and the mask of the entries
+    it clips."""
+    deviation = u - center
+    return center + saturate(deviation, half), saturated(deviation, half)

@@ -26,8 +26,8 @@ def batch_row(batch_info: Mapping[str, np.ndarray], row: int = 0) -> dict[str, A
 class BatchEnv(gym.Env):
     """``reset``/``step`` of a single env over ``self.batch`` (one copy), set up by the plant's ``__init__``.
 
-    A subclass sets ``self.batch``, ``self.scenario``, ``self.params``, the two spaces and the class
-    attributes ``termination_reasons`` (code -> text for ``info["termination"]``) and ``default_reward``
+    A subclass sets ``self.scenario``, ``self.params``, the batch through :meth:`_use_batch` (which derives
+    both spaces from the batch's control spec) and the class attributes ``termination_reasons`` (code -> text for ``info["termination"]``) and ``default_reward``
     (the reward weights when the user gives none; ``train.py`` overrides fields of it). Actions are checked
     (:func:`uavgym.validation.check_action`) and mapped onto the physical input range by the control
     spec; a step that leaves the state non-finite returns the last finite observation.
@@ -60,6 +60,14 @@ class BatchEnv(gym.Env):
         if not isinstance(reward, TrackingReward):
             raise TypeError(f"reward must be a TrackingReward, got {type(reward).__name__}")
         return reward
+
+    def _use_batch(self, batch: Any) -> None:
+        """Run on ``batch`` (one copy): the action space is ``[-1, 1]`` per input of its control spec, the
+        observation space an unbounded float32 box of the spec's ``observation_size``."""
+        self.batch = batch
+        spec: ControlSpec = batch.spec
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(spec.num_inputs,), dtype=np.float32)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(spec.observation_size,), dtype=np.float32)
 
     @property
     def control_spec(self) -> ControlSpec:

@@ -6,7 +6,6 @@ from __future__ import annotations
 from typing import Any, Sequence
 
 import numpy as np
-from gymnasium import spaces
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
@@ -381,9 +380,7 @@ class FixedWingAttitudeEnv(BatchEnv):
         self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
         self.params = self.scenario.params
-        self.batch = FixedWingBatch(self.scenario, 1, self._reward(reward))
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.batch.observation_size,), dtype=np.float32)
+        self._use_batch(FixedWingBatch(self.scenario, 1, self._reward(reward)))
 
     def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
         """Metrics of one recorded episode (:func:`uavgym.rollout.rollout`), SI units (rad, s).

@@ -6,13 +6,12 @@ import dataclasses
 from typing import Any, Sequence
 
 import numpy as np
-from gymnasium import spaces
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
 from uavgym.envs.base import BatchEnv
 from uavgym.effects.disturbances import PowerSinusoidSumState
-from uavgym.effects.saturation import saturate, saturated
+from uavgym.effects.saturation import saturate_about
 from uavgym.integrators import integrate_zoh, substeps_for
 from uavgym.plants import quadrotor_6dof as plant
 from uavgym.references import RampSinusoid
@@ -244,7 +243,7 @@ class TrajectoryBatch:
     def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """Apply rotor-thrust commands F1..F4 (N, 4) in N for one control period.
 
-        The thrusts are clipped to [thrust_min, thrust_max] with :func:`uavgym.effects.saturation.saturate`
+        The thrusts are clipped to [thrust_min, thrust_max] with :func:`uavgym.effects.saturation.saturate_about`
         about the middle of the range, mapped onto U1..U4 (paper 003's rotor mapping) and held over the
         period.
 
@@ -259,9 +258,7 @@ class TrajectoryBatch:
         if self.use_kernel and self.reward_weights is self._kernel_reward:
             return self._step_kernel(command)
         p = self.params
-        deviation = command - self.thrust_center
-        applied = self.thrust_center + saturate(deviation, self.thrust_half)
-        sat_mask = saturated(deviation, self.thrust_half)
+        applied, sat_mask = saturate_about(command, self.thrust_center, self.thrust_half)
         body = plant.thrusts_to_inputs(applied, p.arm_length, p.drag_coefficient)
         t0 = self.t.copy()
         mass, J, g = self.mass, self.J, p.gravity
@@ -476,9 +473,7 @@ class QuadrotorTrajectoryEnv(BatchEnv):
         self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
         self.params = self._params(params, plant.QuadrotorParams)
-        self.batch = TrajectoryBatch(self.scenario, self.params, 1, self._reward(reward))
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
+        self._use_batch(TrajectoryBatch(self.scenario, self.params, 1, self._reward(reward)))
 
     def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
         """Paper 003's metrics of one recorded episode (:func:`uavgym.rollout.rollout`), in SI units.

@@ -6,7 +6,6 @@ import dataclasses
 from typing import Any, Sequence
 
 import numpy as np
-from gymnasium import spaces
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
@@ -454,9 +453,7 @@ class QuadrotorAttitudeEnv(BatchEnv):
         self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
         self.params = self._params(params, plant.AttitudeParams)
-        self.batch = AttitudeBatch(self.scenario, self.params, 1, self._reward(reward))
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
+        self._use_batch(AttitudeBatch(self.scenario, self.params, 1, self._reward(reward)))
 
     def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
         """Paper 000's metrics of one recorded episode (:func:`uavgym.rollout.rollout`), in SI units.

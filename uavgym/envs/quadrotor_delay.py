@@ -5,14 +5,13 @@ from __future__ import annotations
 from typing import Any, Sequence
 
 import numpy as np
-from gymnasium import spaces
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
 from uavgym.envs.base import BatchEnv
 from uavgym.effects.delay import TimeDelayState
 from uavgym.effects.disturbances import FilteredWhiteNoiseState, StepDisturbanceState
-from uavgym.effects.saturation import saturate, saturated
+from uavgym.effects.saturation import saturate_about
 from uavgym.integrators import integrate_zoh, substeps_for
 from uavgym.plants import quadrotor_delay as plant
 from uavgym.rewards import TrackingReward
@@ -35,7 +34,7 @@ TERMINATION_REASONS = {
 class DelayBatch:
     """N copies of a paper-002 plant with delays in one scenario, stepped together (the env's batch-first core).
 
-    Per control period: the command is saturated (:func:`uavgym.effects.saturation.saturate`, around the
+    Per control period: the command is saturated (:func:`uavgym.effects.saturation.saturate_about`, around the
     middle of each input's range), pushed into the input delay line, and the input that comes out (the one
     applied h1 earlier) drives the plant, held over the period with the disturbance sampled at the
     period's start (zero-order hold of both); RK4 sub-steps integrate the plant. The new state goes into the
@@ -257,8 +256,7 @@ class DelayBatch:
         command = np.asarray(command, dtype=float)
         if command.shape != (self.num_envs, self.m):
             raise ValueError(f"command must have shape {(self.num_envs, self.m)}, got {command.shape}")
-        applied = self.center + saturate(command - self.center, self.half)
-        sat_mask = saturated(command - self.center, self.half)
+        applied, sat_mask = saturate_about(command, self.center, self.half)
         acting = self.delay.input_line.push(applied)
         w = self.disturbance_now()
         if self.gust is not None:
@@ -383,10 +381,7 @@ class QuadrotorDelayEnv(BatchEnv):
         self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
         self.params = self.scenario.plant
-        self.batch = DelayBatch(self.scenario, 1, self._reward(reward))
-        m = self.scenario.channels
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(m,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.batch.observation_size,), dtype=np.float32)
+        self._use_batch(DelayBatch(self.scenario, 1, self._reward(reward)))
 
     def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
         """Metrics of one recorded episode (:func:`uavgym.rollout.rollout`), SI units.

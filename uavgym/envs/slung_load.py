@@ -5,12 +5,11 @@ from __future__ import annotations
 from typing import Any, Sequence
 
 import numpy as np
-from gymnasium import spaces
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
 from uavgym.effects.disturbances import SinusoidalDisturbanceState
-from uavgym.effects.saturation import saturate, saturated
+from uavgym.effects.saturation import saturate_about
 from uavgym.envs.base import BatchEnv
 from uavgym.integrators import integrate_zoh, substeps_for
 from uavgym.plants import slung_load as plant
@@ -51,7 +50,7 @@ TERMINATION_REASONS = {
 class SlungLoadBatch:
     """N copies of the quadrotor slung-load system in one scenario, stepped together (the env's core).
 
-    Per control period the command U1 is saturated (:func:`uavgym.effects.saturation.saturate`, around the
+    Per control period the command U1 is saturated (:func:`uavgym.effects.saturation.saturate_about`, around the
     middle of each input's range) and held, the disturbance is sampled at the period's start and held
     (zero-order hold of both), and RK4 sub-steps integrate :func:`uavgym.plants.slung_load.derivatives`
     with each copy's own payload mass and cable length. Same interface as
@@ -173,8 +172,7 @@ class SlungLoadBatch:
         command = np.asarray(command, dtype=float)
         if command.shape != (self.num_envs, 3):
             raise ValueError(f"command must have shape {(self.num_envs, 3)}, got {command.shape}")
-        applied = self.center + saturate(command - self.center, self.half)
-        sat_mask = saturated(command - self.center, self.half)
+        applied, sat_mask = saturate_about(command, self.center, self.half)
         w = self.disturbance_now()
         p = self.params
         M, m, l = p.quad_mass, self.load_mass, self.cable_length
@@ -297,9 +295,7 @@ class SlungLoadEnv(BatchEnv):
         self._check_render_mode(render_mode)
         self.scenario = get_scenario(scenario)
         self.params = self.scenario.plant
-        self.batch = SlungLoadBatch(self.scenario, 1, self._reward(reward))
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_SIZE,), dtype=np.float32)
+        self._use_batch(SlungLoadBatch(self.scenario, 1, self._reward(reward)))
 
     def episode_metrics(self, trajectory: dict[str, Any]) -> dict[str, float]:
         """Paper 004's metrics of one recorded episode (:func:`uavgym.rollout.rollout`), SI units.
