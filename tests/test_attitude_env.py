@@ -2,10 +2,6 @@
 contract every env meets, check_env included, is tests/test_env_contract.py)."""
 
 import dataclasses
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -16,7 +12,6 @@ from uavgym.plants.quadrotor_attitude import MAX_RATE, MAX_TILT, AttitudeParams
 from uavgym.scenarios.quadrotor_attitude import SCENARIOS, AttitudeScenario
 
 ENV_ID = "uavgym/QuadrotorAttitude-v0"
-ROOT = Path(__file__).resolve().parents[1]
 STEP_INFO_KEYS = {
     "time", "attitude", "rate", "reference", "tracking_error", "disturbance",
     "applied_input", "commanded_input", "saturated",
@@ -37,19 +32,6 @@ def test_spaces_and_registration():
     assert env.observation_space.shape == (18,) and env.observation_space.dtype == np.float32
     assert env.spec.max_episode_steps is None  # the env truncates itself at the scenario duration
     assert all(s.num_steps == 2000 for s in SCENARIOS.values())
-
-
-def test_import_does_not_pull_heavy_packages():
-    code = (
-        "import sys, uavgym\n"
-        "heavy = [m for m in ('torch', 'stable_baselines3', 'matplotlib') if m in sys.modules]\n"
-        "print(','.join(heavy) or 'none')\n"
-    )
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, timeout=60)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "none"
 
 
 # ---------------------------------------------------------------- determinism

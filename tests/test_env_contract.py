@@ -1,9 +1,14 @@
 """The contract every registered env meets, checked over the product of env ids and their scenarios (one
 place for it, so a new plant is covered by adding one line to :data:`PLANTS`): gymnasium's and SB3's
 ``check_env``, bit-identical episodes for a seed, different draws for different seeds, clear errors for bad
-actions that leave the env untouched, and an unknown scenario named with the ones that exist."""
+actions that leave the env untouched, an unknown scenario named with the ones that exist, and an import of
+the package that stays free of torch, SB3, matplotlib and numba."""
 
+import os
+import subprocess
+import sys
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -23,6 +28,8 @@ PLANTS = {
 }
 """Every plain env id -> its scenario table."""
 
+ROOT = Path(__file__).resolve().parents[1]
+
 RESIDUAL = {env_id: env_id.replace("-v0", "-Residual-v0") for env_id in PLANTS}
 EVERY_SCENARIO = [(env_id, name) for env_id, table in PLANTS.items() for name in sorted(table)]
 
@@ -30,6 +37,19 @@ EVERY_SCENARIO = [(env_id, name) for env_id, table in PLANTS.items() for name in
 def test_every_registered_uavgym_id_is_covered():
     registered = {env_id for env_id in gym.registry if env_id.startswith("uavgym/")}
     assert registered == set(PLANTS) | set(RESIDUAL.values())
+
+
+def test_importing_uavgym_and_its_vector_envs_pulls_no_training_or_plotting_stack():
+    code = (
+        "import sys, uavgym, uavgym.vector\n"
+        "heavy = [m for m in ('torch', 'stable_baselines3', 'matplotlib', 'numba') if m in sys.modules]\n"
+        "print(','.join(heavy) or 'none')\n"
+    )
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "none"
 
 
 def _check(target: gym.Env) -> None:

@@ -3,10 +3,6 @@ autoreset conventions (checked against gymnasium's own SyncVectorEnv), the resid
 adapter, and the compiled kernels against their numpy twins."""
 
 import dataclasses
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -23,7 +19,6 @@ from uavgym.vector import QuadrotorAttitudeVectorEnv, ResidualVectorEnv
 
 ENV_ID = "uavgym/QuadrotorAttitude-v0"
 RESIDUAL_ID = "uavgym/QuadrotorAttitude-Residual-v0"
-ROOT = Path(__file__).resolve().parents[1]
 EXPERT = "baselines.quadrotor_attitude:FiniteTimeBackstepping"
 
 # 20-step episodes force automatic resets within a short test
@@ -82,19 +77,6 @@ def test_make_vec_returns_the_native_vector_env():
     assert type(residual) is ResidualVectorEnv
     assert residual.single_observation_space == gym.make(RESIDUAL_ID).observation_space
     assert residual.single_action_space == gym.make(RESIDUAL_ID).action_space
-
-
-def test_importing_the_vector_package_pulls_no_training_stack():
-    code = (
-        "import sys, uavgym, uavgym.vector\n"
-        "heavy = [m for m in ('torch', 'stable_baselines3', 'matplotlib', 'numba') if m in sys.modules]\n"
-        "print(','.join(heavy) or 'none')\n"
-    )
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, timeout=120)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "none"
 
 
 # ---------------------------------------------------------------- copy i == single env with seed s + i
