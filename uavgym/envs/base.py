@@ -23,6 +23,26 @@ def batch_row(batch_info: Mapping[str, np.ndarray], row: int = 0) -> dict[str, A
     return {k: (v[row].item() if v.ndim == 1 else v[row].copy()) for k, v in batch_info.items()}
 
 
+class KeptObservation:
+    """Mixin for a batch whose ``step`` already builds the observation of the new state: it keeps that
+    observation, keyed on the time array it belongs to, so that the env and the vector env do not build it
+    again (:meth:`current_observation` is the optional batch method they look for). A batch that changes
+    rows of ``t`` in place on reset refreshes those rows of ``_obs_now`` itself."""
+
+    _obs_now: np.ndarray | None = None
+    _obs_key: np.ndarray | None = None
+    t: np.ndarray
+
+    def _keep_observation(self, obs: np.ndarray) -> None:
+        self._obs_now, self._obs_key = obs, self.t
+
+    def current_observation(self, m: Measurement | None = None) -> np.ndarray:
+        """``observation(measurement())`` of the current state, (N, n_obs) float32; pass ``m`` if you have it."""
+        if self._obs_key is self.t:
+            return self._obs_now
+        return self.observation(m if m is not None else self.measurement())
+
+
 class BatchEnv(gym.Env):
     """``reset``/``step`` of a single env over ``self.batch`` (one copy), set up by the plant's ``__init__``.
 

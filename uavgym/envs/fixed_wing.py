@@ -22,6 +22,8 @@ from uavgym.scenarios.fixed_wing import FixedWingScenario, get_scenario
 
 OBS_ANGLE, OBS_RATE, OBS_ERROR = 0.3, 1.0, 0.05
 """Observation scales: attitude and reference (rad), body rates (rad/s), tracking error (rad)."""
+OBS_SIZE = 15
+"""Length of the flat observation (see the env docstring)."""
 
 DEFAULT_REWARD = TrackingReward(error_scale=0.02, error_shape="log")
 """Reward weights (our choice: 0.02 rad ~ 1.1 deg of attitude error costs log 2 per step)."""
@@ -66,7 +68,6 @@ class FixedWingBatch:
         self.output_limit = None if scenario.output_limit is None else np.asarray(scenario.output_limit, float)
         self.trim = plant.trim(p)
         self.model = scenario.model()
-        self.observation_size = 15
         self.spec = ControlSpec(
             dt=self.dt,
             input_low=-self.limit,
@@ -74,7 +75,7 @@ class FixedWingBatch:
             model=self.model,
             input_names=("L_c", "M_c", "N_c"),
             observe=self.observation,
-            observation_size=self.observation_size,
+            observation_size=OBS_SIZE,
         )
         self._obs_scale = np.array([OBS_ANGLE] * 3 + [OBS_RATE] * 3 + [OBS_ANGLE] * 3 + [OBS_ERROR] * 3)
         self.gust = DiscreteGustState(scenario.gust, num_envs) if scenario.gust is not None else None

@@ -9,7 +9,7 @@ import numpy as np
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
-from uavgym.envs.base import BatchEnv
+from uavgym.envs.base import BatchEnv, KeptObservation
 from uavgym.effects.disturbances import PowerSinusoidSumState
 from uavgym.effects.saturation import saturate_about
 from uavgym.integrators import integrate_zoh, substeps_for
@@ -52,7 +52,7 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
 
 
-class TrajectoryBatch:
+class TrajectoryBatch(KeptObservation):
     """N copies of the 6-DOF plant in one scenario, stepped together (the batch-first core of the env).
 
     Holds the true state, the per-copy plant mass, inertia, reference and disturbance parameters, and the
@@ -100,8 +100,6 @@ class TrajectoryBatch:
         # - a scenario that draws nothing at reset starts every copy from the same values (set without a loop);
         # - the observation of the current measurement is kept once computed (by the step kernel).
         self._fixed_start = _starts_fixed(scenario, params, self.disturbance)
-        self._obs_now: np.ndarray | None = None
-        self._obs_key: np.ndarray | None = None
         self._obs_scale = np.repeat(
             [OBS_POSITION, OBS_VELOCITY, OBS_ANGLE, OBS_ANGLE, OBS_RATE, OBS_VELOCITY, OBS_ACCELERATION], [3, 3, 2, 1, 3, 3, 3]
         )
@@ -149,12 +147,6 @@ class TrajectoryBatch:
                 first=self.first[rows],
             )
             self._obs_now[rows] = self.observation(sub)
-
-    def current_observation(self, m: Measurement | None = None) -> np.ndarray:
-        """``observation(measurement())`` of the current state, (N, 22) float32; pass ``m`` if you have it."""
-        if self._obs_key is self.t:
-            return self._obs_now
-        return self.observation(m if m is not None else self.measurement())
 
     def disturbance_at(self, t: np.ndarray) -> np.ndarray:
         """True d1..d6 (N, 6) at times t (N,)."""
@@ -328,7 +320,7 @@ class TrajectoryBatch:
         self.x = x_new
         self.last_input = applied
         self.first[:] = False
-        self._obs_now, self._obs_key = obs, self.t
+        self._keep_observation(obs)
         truncated = self.step_count >= self.scenario.num_steps
         info = {
             "time": self.t.copy(),

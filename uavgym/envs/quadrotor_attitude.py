@@ -9,7 +9,7 @@ import numpy as np
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
-from uavgym.envs.base import BatchEnv
+from uavgym.envs.base import BatchEnv, KeptObservation
 from uavgym.effects.disturbances import SinusoidalDisturbanceState
 from uavgym.effects.saturation import saturate, saturated
 from uavgym.integrators import integrate_zoh, substeps_for
@@ -39,7 +39,7 @@ TERMINATION_REASONS = {
 }
 
 
-class AttitudeBatch:
+class AttitudeBatch(KeptObservation):
     """N copies of the attitude plant in one scenario, stepped together (the batch-first core of the env).
 
     Holds the true state, the per-copy plant inertia and disturbance parameters, and the time; turns
@@ -89,8 +89,6 @@ class AttitudeBatch:
         )
         self._reference_now: np.ndarray | None = None
         self._reference_key: np.ndarray | None = None
-        self._obs_now: np.ndarray | None = None
-        self._obs_key: np.ndarray | None = None
         self._obs_scale = np.repeat([OBS_ANGLE, OBS_RATE, OBS_ANGLE, OBS_RATE, OBS_ERROR, params.torque_limit], 3)
         self._no_disturbance = np.zeros((num_envs, 3, 3))
         self._fixed_start = _starts_fixed(scenario, params, self.disturbance)
@@ -150,12 +148,6 @@ class AttitudeBatch:
             self._reference_now = self._reference_rows(slice(None))
             self._reference_key = self.t
         return self._reference_now
-
-    def current_observation(self, m: Measurement | None = None) -> np.ndarray:
-        """``observation(measurement())`` of the current state, (N, 18) float32; pass ``m`` if you have it."""
-        if self._obs_key is self.t:
-            return self._obs_now
-        return self.observation(m if m is not None else self.measurement())
 
     def disturbance_at(self, t: np.ndarray) -> np.ndarray:
         """True d_tau (N, 3) at times t (N,)."""
@@ -310,7 +302,7 @@ class AttitudeBatch:
         self.x = x_new
         self.last_input = applied
         self.first[:] = False
-        self._obs_now, self._obs_key = obs, self.t
+        self._keep_observation(obs)
         truncated = self.step_count >= self.scenario.num_steps
         info = {
             "time": self.t.copy(),

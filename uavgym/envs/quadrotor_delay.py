@@ -8,7 +8,7 @@ import numpy as np
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
-from uavgym.envs.base import BatchEnv
+from uavgym.envs.base import BatchEnv, KeptObservation
 from uavgym.effects.delay import TimeDelayState
 from uavgym.effects.disturbances import FilteredWhiteNoiseState, StepDisturbanceState
 from uavgym.effects.saturation import saturate_about
@@ -31,7 +31,7 @@ TERMINATION_REASONS = {
 }
 
 
-class DelayBatch:
+class DelayBatch(KeptObservation):
     """N copies of a paper-002 plant with delays in one scenario, stepped together (the env's batch-first core).
 
     Per control period: the command is saturated (:func:`uavgym.effects.saturation.saturate_about`, around the
@@ -58,7 +58,6 @@ class DelayBatch:
         self.trim = p.trim
         self.position_index = np.asarray(p.position_index)
         self.model = scenario.model()
-        self.observation_size = self.n + 3 * self.m
         self.spec = ControlSpec(
             dt=self.dt,
             input_low=self.low.copy(),
@@ -66,7 +65,7 @@ class DelayBatch:
             model=self.model,
             input_names=tuple(p.input_names),
             observe=self.observation,
-            observation_size=self.observation_size,
+            observation_size=self.n + 3 * self.m,
         )
         state_scale = p.obs_scale()
         self._obs_scale = np.concatenate(
@@ -85,8 +84,6 @@ class DelayBatch:
         # Performance internals (none changes a result): the observation of the current measurement is kept
         # once a step has computed it (reset refreshes the reset copies only); the quadrotor plant is
         # integrated by its compiled twin when kernels are on.
-        self._obs_now: np.ndarray | None = None
-        self._obs_key: np.ndarray | None = None
         #: integrate the quadrotor plant with :func:`uavgym.kernels.quadrotor_delay.integrate_quadrotor`
         #: (same arithmetic, one loop over the copies). False: the numpy code (the specification).
         self.use_kernel = kernels.enabled() and self.quadrotor
@@ -125,7 +122,7 @@ class DelayBatch:
         if kept is not None:  # refresh the kept observation of the reset copies only
             kept = kept.copy()  # the last step returned the old array
             kept[rows] = self.observation(self._measurement_rows(rows))
-            self._obs_now, self._obs_key = kept, self.t
+            self._keep_observation(kept)
 
     # ---------------------------------------------------------------- what is known
 
@@ -179,12 +176,6 @@ class DelayBatch:
         scaled = np.concatenate([m.y, ref, pos - ref], axis=1) / self._obs_scale
         u = self.spec.normalize(m.last_input)
         return np.concatenate([scaled, u], axis=1).astype(np.float32)
-
-    def current_observation(self, m: Measurement | None = None) -> np.ndarray:
-        """``observation(measurement())`` of the current state."""
-        if self._obs_key is self.t:
-            return self._obs_now
-        return self.observation(m if m is not None else self.measurement())
 
     def truth(self, rows: np.ndarray | None = None, reference: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given).
@@ -293,8 +284,7 @@ class DelayBatch:
         reward = np.where(code > 0, -rw.termination_penalty, reward)
         info.update(applied_input=applied, delayed_input=acting, commanded_input=command.copy(), saturated=sat_mask)
         # the observation of the new measurement, kept for current_observation()
-        self._obs_now = self.observation(self._measurement_rows(slice(None), reference))
-        self._obs_key = self.t
+        self._keep_observation(self.observation(self._measurement_rows(slice(None), reference)))
         return reward, code, truncated, info
 
 
