@@ -110,11 +110,6 @@ class DelayLine:
         self.head = (head + 1) % self.length
         return out
 
-    def peek(self) -> np.ndarray:
-        """The value the next :meth:`push` will return for a delay of d >= 1 (no write), (N, m)."""
-        read = (self.head[:, None] - self.steps) % self.length
-        return self.buffer[self._rows, read, self._cols]
-
 
 @dataclass(frozen=True)
 class TimeDelay:

@@ -131,11 +131,6 @@ class DelayBatch(KeptObservation):
         """The plant's input delay of each copy and channel (N, m), control periods."""
         return self.delay.input_steps
 
-    @property
-    def plant_output_steps(self) -> np.ndarray:
-        """The plant's measurement delay of each copy and channel (N, m), control periods."""
-        return self.delay.output_steps
-
     def disturbance_now(self) -> np.ndarray:
         """True w (N, m) held over the period that starts now (input units; acceleration for (35))."""
         w = np.zeros((self.num_envs, self.m))

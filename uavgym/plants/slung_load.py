@@ -33,9 +33,10 @@ State ``x = [x, y, z, alpha, beta, x', y', z', alpha', beta']`` (m, rad, m/s, ra
 
 **Parameters (our choice).** The paper takes them from Liang et al. 2018, whose numbers could not be
 recovered (RECOVERED.md 1.2). :class:`SlungLoadParams` defaults to RECOVERED.md 1.9's proposal:
-m_Q = 1.0 kg, m_L = 0.2 kg, l = 1.0 m, g = 9.8 m/s^2 (a 20 % payload on a 1 m cable; the slung-load
-literature flies similar ratios, e.g. m_Q = 0.5 kg, m_L = 0.08 kg, l = 1 m in Sreenath, Lee, Kumar,
-"Geometric control and differential flatness of a quadrotor UAV with a cable-suspended load", CDC 2013).
+m_Q = 1.0 kg, m_L = 0.2 kg, l = 1.0 m, g = 9.8 m/s^2 (a 20 % payload on a 1 m cable). For comparison, a
+public simulation of Sreenath, Lee, Kumar's cable-suspended-load controller ("Geometric control and
+differential flatness of a quadrotor UAV with a cable-suspended load", CDC 2013) uses 0.5 kg / 0.08 kg /
+1 m; we took those numbers from that code, not from the paper, so they are a plausibility check only.
 The force limits are ours: a thrust-to-weight ratio of 2, u_z in [0, 2 (M + m) g], and a horizontal force
 of at most half the total weight per axis, |u_x|, |u_y| <= 0.5 (M + m) g (about 27 deg of tilt at hover
 thrust).
