@@ -49,7 +49,7 @@ import numpy as np
 from baselines.command_filter import signed_power
 from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.effects.saturation import saturate
-from uavgym.envs.quadrotor_6dof import wrap_angle
+from uavgym.angles import wrap_angle
 from uavgym.plants.quadrotor_6dof import QuadrotorParams, accelerations, gyroscopic_terms, inputs_to_thrusts, thrusts_to_inputs
 from uavgym.validation import require_nonnegative, require_positive
 

@@ -18,7 +18,8 @@ from baselines.quadrotor_6dof import (
 )
 from uavgym import metrics
 from uavgym.control import Controller
-from uavgym.envs.quadrotor_6dof import QuadrotorTrajectoryEnv, TrajectoryBatch, wrap_angle
+from uavgym.angles import wrap_angle
+from uavgym.envs.quadrotor_6dof import QuadrotorTrajectoryEnv, TrajectoryBatch
 from uavgym.plants import quadrotor_6dof as plant
 from uavgym.rewards import TrackingReward
 from uavgym.rollout import rollout

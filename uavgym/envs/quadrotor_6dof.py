@@ -12,6 +12,7 @@ from uavgym.envs.base import BatchEnv, KeptObservation
 from uavgym.effects.disturbances import PowerSinusoidSumState, with_step
 from uavgym.effects.noise import MeasurementNoiseState
 from uavgym.effects.saturation import saturate_about
+from uavgym.angles import wrap_angle
 from uavgym.integrators import integrate_zoh, substeps_for
 from uavgym.plants import quadrotor_6dof as plant
 from uavgym.references import RampSinusoid
@@ -52,11 +53,6 @@ TERMINATION_REASONS = {
     3: f"Euler-angle rate beyond {plant.MAX_RATE} rad/s",
     4: f"position more than {plant.MAX_POSITION_ERROR} m from the reference",
 }
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Angles wrapped onto [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 class TrajectoryBatch(KeptObservation):
