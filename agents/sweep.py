@@ -38,7 +38,7 @@ import numpy as np
 
 from agents.config import RunConfig
 
-SWEEP_FILE_KEYS = ("seeds", "set", "hyperparams")
+SWEEP_FILE_KEYS = ("seeds", "set", "hyperparams", "samples", "search_seed")
 """The top-level keys of a sweep file."""
 SET_KEYS = tuple(f.name for f in dataclasses.fields(RunConfig) if f.name not in ("seed", "hyperparams"))
 """The RunConfig fields ``--set`` may vary (the seed is ``--seeds``, hyperparameters ``--hyperparams``)."""
@@ -70,18 +70,76 @@ def _text(value: Any) -> str:
     return json.dumps(value) if isinstance(value, (list, dict)) else str(value)
 
 
-def parse_values(item: str, option: str) -> tuple[str, list[Any]]:
-    """``"beta=0.1,0.2"`` as ``("beta", [0.1, 0.2])``: comma-separated YAML values (``[64,64],[128,128]``
-    gives two lists; ``1e-3``, which YAML 1.1 reads as text, is taken as the number).
+DISTRIBUTIONS = ("uniform", "loguniform", "randint")
+"""The ranges a random search draws from: ``uniform(a,b)``, ``loguniform(a,b)`` (uniform in log a..log b) and
+``randint(a,b)`` (an integer from a to b, both included)."""
+SIGNIFICANT_DIGITS = 3
+"""Digits a drawn real value is rounded to, so that a trial's name holds its value exactly."""
 
-    :param item: ``key=value[,value...]``
+
+@dataclass(frozen=True)
+class Distribution:
+    """A range of values for a random search (``--samples N``).
+
+    :param kind: one of :data:`DISTRIBUTIONS`
+    :param low: the lower end (> 0 for ``loguniform``)
+    :param high: the upper end (> ``low``)
+    """
+
+    kind: str
+    low: float
+    high: float
+
+    def __post_init__(self) -> None:
+        if self.kind not in DISTRIBUTIONS:
+            raise ValueError(f"unknown distribution {self.kind!r}; use one of {', '.join(DISTRIBUTIONS)}")
+        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+            raise ValueError(f"{self}: needs finite low < high")
+        if self.kind == "loguniform" and self.low <= 0:
+            raise ValueError(f"{self}: needs low > 0")
+        if self.kind == "randint" and not (float(self.low).is_integer() and float(self.high).is_integer()):
+            raise ValueError(f"{self}: needs integer ends")
+
+    def __str__(self) -> str:
+        return f"{self.kind}({_text(self.low)},{_text(self.high)})"
+
+    def draw(self, rng: np.random.Generator) -> float | int:
+        """One value, real values rounded to :data:`SIGNIFICANT_DIGITS` digits.
+
+        :param rng: the search's generator
+        """
+        if self.kind == "randint":
+            return int(rng.integers(int(self.low), int(self.high) + 1))
+        if self.kind == "uniform":
+            value = rng.uniform(self.low, self.high)
+        else:
+            value = math.exp(rng.uniform(math.log(self.low), math.log(self.high)))
+        return float(f"{value:.{SIGNIFICANT_DIGITS}g}")
+
+
+_DISTRIBUTION = re.compile(r"^\s*(\w+)\(\s*([^,()]+?)\s*,\s*([^,()]+?)\s*\)\s*$")
+
+
+def parse_values(item: str, option: str) -> tuple[str, list[Any] | Distribution]:
+    """``"beta=0.1,0.2"`` as ``("beta", [0.1, 0.2])``: comma-separated YAML values (``[64,64],[128,128]``
+    gives two lists; ``1e-3``, which YAML 1.1 reads as text, is taken as the number), or a range for a
+    random search, ``"learning_rate=loguniform(1e-4,1e-3)"`` (:class:`Distribution`).
+
+    :param item: ``key=value[,value...]`` or ``key=kind(low,high)``
     :param option: the option it came from, for the message
     """
     import yaml
 
     key, sep, text = item.partition("=")
     if not sep or not key:
-        raise ValueError(f"{option} takes key=value[,value...], got {item!r}")
+        raise ValueError(f"{option} takes key=value[,value...] or key=kind(low,high), got {item!r}")
+    match = _DISTRIBUTION.match(text)
+    if match:
+        kind, low, high = match.groups()
+        try:
+            return key, Distribution(kind, float(low), float(high))
+        except ValueError as err:
+            raise ValueError(f"{option} {key}: {err}") from None
     try:
         values = yaml.safe_load(f"[{text}]")
     except yaml.YAMLError:
@@ -99,12 +157,23 @@ def _number(value: Any) -> Any:
     return value
 
 
-def _as_list(value: Any) -> list[Any]:
-    return list(value) if isinstance(value, list) else [value]
+def _as_values(value: Any, where: str) -> list[Any] | Distribution:
+    """A sweep file's entry as an axis: ``{kind: [low, high]}`` is a :class:`Distribution`, a list its values,
+    anything else one value."""
+    if isinstance(value, dict) and len(value) == 1 and next(iter(value)) in DISTRIBUTIONS:
+        (kind, ends), = value.items()
+        if not (isinstance(ends, list) and len(ends) == 2):
+            raise ValueError(f"{where}: {kind} takes [low, high], got {ends!r}")
+        try:
+            return Distribution(kind, float(_number(ends[0])), float(_number(ends[1])))
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"{where}: {err}") from None
+    return [_number(v) for v in value] if isinstance(value, list) else [_number(value)]
 
 
 def read_sweep_file(path: str | Path) -> dict[str, Any]:
-    """A sweep file's ``seeds``, ``set`` and ``hyperparams`` (each value a list of the grid's values).
+    """A sweep file's ``seeds``, ``set`` and ``hyperparams`` (each value a list of the grid's values, or a
+    range ``{loguniform: [low, high]}``), and for a random search ``samples`` and ``search_seed``.
 
     :param path: the YAML file
     """
@@ -121,31 +190,76 @@ def read_sweep_file(path: str | Path) -> dict[str, Any]:
     unknown = sorted(set(data) - set(SWEEP_FILE_KEYS))
     if unknown:
         raise ValueError(f"unknown sweep key {unknown[0]!r} in {path}; a sweep file has {', '.join(SWEEP_FILE_KEYS)}")
-    out: dict[str, Any] = {"seeds": [_number(s) for s in _as_list(data.get("seeds", []))]}
+    seeds = data.get("seeds", [])
+    out: dict[str, Any] = {"seeds": [_number(s) for s in (seeds if isinstance(seeds, list) else [seeds])],
+                           "samples": data.get("samples"), "search_seed": data.get("search_seed", 0)}
     for key in ("set", "hyperparams"):
         section = data.get(key) or {}
         if not isinstance(section, dict):
             raise ValueError(f"{path}: {key} must be a mapping of name -> value or list of values")
-        out[key] = {str(k): [_number(v) for v in _as_list(v)] for k, v in section.items()}
+        out[key] = {str(k): _as_values(v, f"{path}: {key}.{k}") for k, v in section.items()}
     return out
 
 
-def expand(seeds: Sequence[int], settings: Mapping[str, Sequence[Any]], hyperparams: Mapping[str, Sequence[Any]]) -> list[Trial]:
-    """Every combination of the grid, each with every seed, as validated trials.
+def _combinations(axes: Sequence[tuple[str, str, list[Any] | Distribution]], samples: int | None,
+                  search_seed: int) -> list[tuple[Any, ...]]:
+    """The sweep's configurations as one value per axis: every combination of the grid, or ``samples``
+    distinct draws of a random search (a list axis a uniform choice, a :class:`Distribution` a draw from its
+    range), drawn in order from ``numpy.random.default_rng(search_seed)``, so the same command draws the same
+    configurations (which is what lets a rerun resume).
+
+    :param axes: ``(section, key, values)`` per axis
+    :param samples: configurations of a random search; None for the grid
+    :param search_seed: the random search's seed
+    """
+    ranges = [key for _, key, values in axes if isinstance(values, Distribution)]
+    if samples is None:
+        if ranges:
+            raise ValueError(f"{ranges[0]} is a range ({next(v for _, k, v in axes if k == ranges[0])}); "
+                             "a range needs a random search (--samples N)")
+        return list(itertools.product(*(values for _, _, values in axes)))
+    if not (isinstance(samples, int) and not isinstance(samples, bool) and samples > 0):
+        raise ValueError(f"samples must be a positive integer, got {samples!r}")
+    if not (isinstance(search_seed, int) and not isinstance(search_seed, bool) and search_seed >= 0):
+        raise ValueError(f"search_seed must be an integer >= 0, got {search_seed!r}")
+    if not ranges:
+        distinct = math.prod(len(values) for _, _, values in axes)
+        if samples > distinct:
+            raise ValueError(f"{samples} samples asked of a grid of {distinct} configurations; "
+                             "give fewer samples, more values or a range")
+    rng = np.random.default_rng(search_seed)
+    drawn: list[tuple[Any, ...]] = []
+    for _ in range(1000 * samples):
+        combo = tuple(values.draw(rng) if isinstance(values, Distribution) else values[int(rng.integers(len(values)))]
+                      for _, _, values in axes)
+        if combo not in drawn:
+            drawn.append(combo)
+        if len(drawn) == samples:
+            return drawn
+    raise ValueError(f"could not draw {samples} distinct configurations; widen the ranges or ask fewer samples")
+
+
+def expand(seeds: Sequence[int], settings: Mapping[str, list[Any] | Distribution],
+           hyperparams: Mapping[str, list[Any] | Distribution], samples: int | None = None,
+           search_seed: int = 0) -> list[Trial]:
+    """The sweep's configurations (the grid's every combination, or ``samples`` draws of a random search),
+    each with every seed, as validated trials.
 
     A key with one value is part of every trial's configuration but not of its label; a key with several
-    values tells the configurations apart.
+    values (or a range) tells the configurations apart.
 
     :param seeds: the training seeds
-    :param settings: RunConfig field -> values (:data:`SET_KEYS`)
-    :param hyperparams: hyperparameter (dotted for nested ones, ``policy_kwargs.net_arch``) -> values
+    :param settings: RunConfig field -> values or range (:data:`SET_KEYS`)
+    :param hyperparams: hyperparameter (dotted for nested ones, ``policy_kwargs.net_arch``) -> values or range
+    :param samples: configurations of a random search; None (the default) for the grid
+    :param search_seed: the random search's seed
     :raises ValueError: an unknown key, an empty grid, a bad value (naming the trial's setting)
     """
     for key in settings:
         if key not in SET_KEYS:
             raise ValueError(f"unknown sweep key {key!r}; --set takes RunConfig fields: {', '.join(SET_KEYS)}")
-    axes = [("set", k, list(v)) for k, v in settings.items()] + [("hyperparams", k, list(v)) for k, v in hyperparams.items()]
-    empty = [k for _, k, v in axes if not v]
+    axes = [("set", k, v) for k, v in settings.items()] + [("hyperparams", k, v) for k, v in hyperparams.items()]
+    empty = [k for _, k, v in axes if not isinstance(v, Distribution) and not v]
     if not seeds or empty:
         raise ValueError(f"empty grid: no values for {empty[0] if empty else 'seeds'}")
     for seed in seeds:
@@ -153,8 +267,9 @@ def expand(seeds: Sequence[int], settings: Mapping[str, Sequence[Any]], hyperpar
             raise ValueError(f"seeds must be integers, got {seed!r}")
     from agents.hyperparameters import parse_overrides
 
+    swept = [isinstance(values, Distribution) or len(values) > 1 for _, _, values in axes]
     trials: list[Trial] = []
-    for combo in itertools.product(*(values for _, _, values in axes)):
+    for combo in _combinations(axes, samples, search_seed):
         fields: dict[str, Any] = {}
         overrides: list[str] = []
         for (kind, key, _), value in zip(axes, combo):
@@ -162,7 +277,7 @@ def expand(seeds: Sequence[int], settings: Mapping[str, Sequence[Any]], hyperpar
                 fields[key] = value
             else:
                 overrides.append(f"{key}={json.dumps(value)}")
-        labelled = tuple((key, value) for (_, key, values), value in zip(axes, combo) if len(values) > 1)
+        labelled = tuple((key, value) for (_, key, _), value, label in zip(axes, combo, swept) if label)
         for seed in seeds:
             config = RunConfig(**fields, seed=seed, hyperparams=parse_overrides(overrides))
             try:
@@ -226,38 +341,83 @@ def _ray_trial(config: RunConfig, run_dir: str) -> dict[str, Any]:
     return run_trial(config, run_dir, max(1, int(cpus)))
 
 
-def run_sweep(trials: Sequence[Trial], out: Path, cpus_per_trial: float = 1,
-              echo: Callable[[str], None] = print) -> dict[str, dict[str, Any]]:
+MAX_TRIALS_PER_CPU = 4
+"""The most trials :func:`shared_cpus` lets share one CPU (each holds a torch process in memory)."""
+
+
+def shared_cpus(cpus: float, trials: int) -> float:
+    """CPUs each trial reserves by default: ``min(1, C / T)`` for ``T`` trials on ``C`` CPUs (rounded down to a
+    hundredth, at least ``1 / MAX_TRIALS_PER_CPU``).
+
+    A default training run keeps one core busy (SB3's PPO steps the env and updates the network in turn),
+    so one CPU per trial is right when there are at least as many CPUs as trials. With fewer, running the
+    trials in waves of ``C`` leaves cores idle in the last wave (3 trials on 2 CPUs: two waves, 2x the time of
+    one run); giving each ``C / T`` runs them all at once and the operating system shares the cores (1.5x).
+
+    :param cpus: the CPUs of the Ray cluster
+    :param trials: the trials to run
+    """
+    if trials <= 0:
+        return 1.0
+    return max(1.0 / MAX_TRIALS_PER_CPU, min(1.0, math.floor(100 * cpus / trials) / 100))
+
+
+def run_sweep(trials: Sequence[Trial], out: Path, cpus_per_trial: float | None = None,
+              echo: Callable[[str], None] = print, progress: bool = False) -> dict[str, dict[str, Any]]:
     """Run the unfinished trials as Ray tasks (Ray must be initialised), one line per finished trial.
 
     :param trials: the sweep's trials
     :param out: the sweep's output directory (trial ``t`` runs in ``out / t.name``)
-    :param cpus_per_trial: CPUs Ray reserves for each trial
+    :param cpus_per_trial: CPUs Ray reserves for each trial (None: :func:`shared_cpus` of the cluster's CPUs)
     :param echo: where the progress lines go
+    :param progress: an overall bar of finished trials on stderr (tqdm), the lines written above it
     :return: trial name -> ``status`` (``skipped``, ``done``, ``resumed``, ``failed``), ``seconds``, ``error``
     """
     import ray
 
-    task = ray.remote(_ray_trial).options(num_cpus=cpus_per_trial, max_retries=0)
     results: dict[str, dict[str, Any]] = {}
-    pending: dict[Any, Trial] = {}
-    for trial in trials:
-        run_dir = out / trial.name
-        if is_finished(run_dir):
-            results[trial.name] = {"status": "skipped", "seconds": 0.0}
-            echo(f"[{len(results)}/{len(trials)}] {trial.name}: finished before, skipped")
+    todo: list[Trial] = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(trials), unit="trial", desc="sweep", file=sys.stderr, dynamic_ncols=True)
+
+    def finished(line: str) -> None:
+        """One trial's line (above the bar, which moves on by one)."""
+        if bar is None:
+            echo(line)
+            return
+        if echo is print:
+            bar.write(line, file=sys.stdout)
         else:
-            pending[task.remote(trial.config, str(run_dir.resolve()))] = trial
-    while pending:
-        (ref,), _ = ray.wait(list(pending), num_returns=1)
-        trial = pending.pop(ref)
-        try:
-            result = ray.get(ref)
-        except Exception as err:  # the worker died (killed, out of memory): a failed row too
-            result = {"status": "failed", "error": f"{type(err).__name__}: {err}".splitlines()[0], "seconds": float("nan")}
-        results[trial.name] = result
-        tail = f": {result['error']}" if result["status"] == "failed" else ""
-        echo(f"[{len(results)}/{len(trials)}] {trial.name}: {result['status']} in {result['seconds']:.1f} s{tail}")
+            echo(line)
+        bar.update(1)
+
+    for trial in trials:
+        if is_finished(out / trial.name):
+            results[trial.name] = {"status": "skipped", "seconds": 0.0}
+            finished(f"[{len(results)}/{len(trials)}] {trial.name}: finished before, skipped")
+        else:
+            todo.append(trial)
+    if cpus_per_trial is None:
+        cpus_per_trial = shared_cpus(ray.cluster_resources().get("CPU", 1.0), len(todo))
+    task = ray.remote(_ray_trial).options(num_cpus=cpus_per_trial, max_retries=0)
+    pending = {task.remote(trial.config, str((out / trial.name).resolve())): trial for trial in todo}
+    try:
+        while pending:
+            (ref,), _ = ray.wait(list(pending), num_returns=1)
+            trial = pending.pop(ref)
+            try:
+                result = ray.get(ref)
+            except Exception as err:  # the worker died (killed, out of memory): a failed row too
+                result = {"status": "failed", "error": f"{type(err).__name__}: {err}".splitlines()[0], "seconds": float("nan")}
+            results[trial.name] = result
+            tail = f": {result['error']}" if result["status"] == "failed" else ""
+            finished(f"[{len(results)}/{len(trials)}] {trial.name}: {result['status']} in {result['seconds']:.1f} s{tail}")
+    finally:
+        if bar is not None:
+            bar.close()
     return results
 
 
@@ -278,10 +438,11 @@ def report(trials: Sequence[Trial], out: Path, status: Mapping[str, Mapping[str,
     configuration, and write ``sweep.md``, ``sweep.csv`` and ``sweep.json`` into ``out``.
 
     Trials that share env, evaluation scenario, evaluation seeds and expert run in one
-    :func:`uavgym.evaluation.evaluate` batch with the expert as reference. A trial's value is the mean of
-    the env's headline metric over the evaluation seeds, its change the relative difference from the
-    expert's mean on the same seeds; each configuration gives the mean of both over its training seeds
-    with a 95 % Student-t interval.
+    :func:`uavgym.evaluation.evaluate` batch with the expert as reference and the env's other model-based
+    controllers (``baselines.EXPERTS``) as rivals; the best rival is the one with the lowest mean headline
+    metric. A trial's value is the mean of the env's headline metric over the evaluation seeds, its changes
+    the relative differences from the expert's and the best rival's means on the same seeds; each
+    configuration gives the mean of these over its training seeds with a 95 % Student-t interval.
 
     :param trials: the sweep's trials
     :param out: the sweep's output directory
@@ -306,16 +467,21 @@ def report(trials: Sequence[Trial], out: Path, status: Mapping[str, Mapping[str,
             error = status.get(trial.name, {}).get("error", "not run yet")
             rows[trial.name].update(status="failed" if trial.name in status else "missing", error=error)
     for (env_id, scenario, seeds, reference, target), members in batches.items():
-        controllers = {f"expert:{reference}": resolve(target or EXPERTS[env_id][reference])}
+        rivals = {f"rival:{name}": resolve(t) for name, t in EXPERTS.get(env_id, {}).items() if name != reference}
+        controllers = {f"expert:{reference}": resolve(target or EXPERTS[env_id][reference]), **rivals}
         controllers.update({t.name: controller_factory(out / t.name) for t in members})
         result = evaluate(env_id, controllers, scenario=scenario, seeds=list(seeds), reference=f"expert:{reference}")
         metric = result.headline_metric
-        expert = float(np.mean(result.values[f"expert:{reference}"][metric]))
+        mean = {name: float(np.mean(result.values[name][metric])) for name in controllers}
+        expert = mean[f"expert:{reference}"]
+        finite = [name for name in rivals if np.isfinite(mean[name])]
+        rival = min(finite, key=mean.__getitem__) if finite else None
         for t in members:
-            value = float(np.mean(result.values[t.name][metric]))
-            change = value / expert - 1 if np.isfinite(expert) and expert != 0 else float("nan")
             rows[t.name].update(status="done", env_id=env_id, metric=metric, reference=reference,
-                                value=value, expert=expert, change=change)
+                                value=mean[t.name], expert=expert, change=_change(mean[t.name], expert),
+                                rival=rival.removeprefix("rival:") if rival else "",
+                                rival_value=mean[rival] if rival else float("nan"),
+                                change_rival=_change(mean[t.name], mean[rival]) if rival else float("nan"))
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for trial in trials:
         key = (trial.config.env_id, trial.label)
@@ -326,8 +492,8 @@ def report(trials: Sequence[Trial], out: Path, status: Mapping[str, Mapping[str,
         entry: dict[str, Any] = {"env_id": env_id, "label": label, "seeds": [r["seed"] for r in done],
                                  "failed": [r["seed"] for r in members if r["status"] != "done"]}
         if done:
-            entry.update(metric=done[0]["metric"], reference=done[0]["reference"], expert=done[0]["expert"])
-            for key in ("value", "change"):
+            entry.update({k: done[0][k] for k in ("metric", "reference", "expert", "rival", "rival_value")})
+            for key in ("value", "change", "change_rival"):
                 mean, low, high = _interval([r[key] for r in done])
                 entry[key] = {"mean": mean, "low": low, "high": high}
         table.append(entry)
@@ -336,12 +502,18 @@ def report(trials: Sequence[Trial], out: Path, status: Mapping[str, Mapping[str,
     (out / f"{REPORT_STEM}.md").write_text(to_markdown(document))
     with (out / f"{REPORT_STEM}.csv").open("w", newline="") as fh:
         writer = csv.writer(fh)
-        cols = ["label", "seed", "run_dir", "status", "env_id", "metric", "reference", "value", "expert", "change", "error"]
+        cols = ["label", "seed", "run_dir", "status", "env_id", "metric", "reference", "value", "expert", "change",
+                "rival", "rival_value", "change_rival", "error"]
         writer.writerow(cols)
         for row in rows.values():
             writer.writerow([row.get(k, "") for k in cols])
     (out / f"{REPORT_STEM}.json").write_text(json.dumps(_jsonable(document), indent=2) + "\n")
     return document
+
+
+def _change(value: float, reference: float) -> float:
+    """The relative change ``value / reference - 1`` (NaN where the reference is zero or not finite)."""
+    return value / reference - 1 if np.isfinite(reference) and reference != 0 else float("nan")
 
 
 def _jsonable(x: Any) -> Any:
@@ -363,24 +535,77 @@ def to_markdown(document: Mapping[str, Any]) -> str:
     from uavgym.evaluation import _fmt
 
     lines = ["Mean over training seeds [95 % Student-t interval]; each trial evaluated on the same held-out "
-             "evaluation seeds as the expert it is compared with.", "",
-             "| env (headline metric) | configuration | training seeds | expert | value | change against the expert |",
-             "|---|---|---|---:|---:|---:|"]
+             "evaluation seeds as the expert it corrects and the best other model-based controller (rival).", "",
+             "| env (headline metric) | configuration | training seeds | expert | best rival | value "
+             "| change against the expert | change against the best rival |",
+             "|---|---|---|---:|---:|---:|---:|---:|"]
     for g in document["groups"]:
         if "value" not in g:
-            lines.append(f"| `{g['env_id']}` | {g['label']} | none finished | | | |")
+            lines.append(f"| `{g['env_id']}` | {g['label']} | none finished | | | | | |")
             continue
-        v, c = g["value"], g["change"]
+        v = g["value"]
         seeds = ", ".join(map(str, g["seeds"])) + (f" ({len(g['failed'])} failed)" if g["failed"] else "")
-        change = (f"{c['mean'] * 100:+.1f} % [{c['low'] * 100:+.1f}, {c['high'] * 100:+.1f}]"
-                  if math.isfinite(c["mean"]) and math.isfinite(c["low"]) else _fmt(c["mean"], sign=True))
+        rival = f"{_fmt(g['rival_value'])} ({g['rival']})" if g["rival"] else "—"
         lines.append(f"| `{g['env_id']}` ({g['metric']}) | {g['label']} | {seeds} | {_fmt(g['expert'])} ({g['reference']}) "
-                     f"| {_fmt(v['mean'])} [{_fmt(v['low'])}, {_fmt(v['high'])}] | {change} |")
+                     f"| {rival} | {_fmt(v['mean'])} [{_fmt(v['low'])}, {_fmt(v['high'])}] "
+                     f"| {_percent(g['change'])} | {_percent(g['change_rival'])} |")
     failed = [t for t in document["trials"] if t["status"] != "done"]
     if failed:
         lines += ["", "Trials without a result:", ""]
         lines += [f"- {t['run_dir']} ({t['label']}, seed {t['seed']}): {t['status']}: {t['error']}" for t in failed]
     return "\n".join(lines) + "\n"
+
+
+def plot(document: Mapping[str, Any], out: Path) -> Path:
+    """``OUT/sweep.png``: one panel per env, a bar per configuration at its mean headline metric over the
+    training seeds with its 95 % interval as the error bar, the expert (dashed) and the best rival (dotted) as
+    vertical lines. Needs matplotlib (``pip install 'uavgym[plots]'``), imported here with the Agg backend.
+
+    :param document: what :func:`report` returns
+    :param out: the sweep's output directory
+    """
+    from uavgym.extras import require
+
+    require("plots", ("matplotlib",), "the sweep's plot")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs: dict[str, list[Mapping[str, Any]]] = {}
+    for g in document["groups"]:
+        if "value" in g:
+            envs.setdefault(g["env_id"], []).append(g)
+    fig, axes = plt.subplots(max(1, len(envs)), 1, squeeze=False,
+                             figsize=(7.5, 1.2 + sum(0.45 * len(v) + 0.8 for v in envs.values())))
+    for ax, (env_id, groups) in zip(axes[:, 0], envs.items()):
+        means = np.array([g["value"]["mean"] for g in groups])
+        low = np.array([g["value"]["low"] for g in groups])
+        high = np.array([g["value"]["high"] for g in groups])
+        errors = np.where(np.isfinite(low), [means - low, high - means], 0.0)
+        ax.barh(range(len(groups)), means, xerr=errors, color="tab:blue", alpha=0.8, capsize=3)
+        ax.set_yticks(range(len(groups)), [g["label"] for g in groups], fontsize=8)
+        ax.axvline(groups[0]["expert"], color="k", ls="--", lw=1, label=f"expert ({groups[0]['reference']})")
+        if groups[0]["rival"]:
+            ax.axvline(groups[0]["rival_value"], color="tab:red", ls=":", lw=1.5, label=f"best rival ({groups[0]['rival']})")
+        ax.invert_yaxis()
+        ax.set_xlabel(groups[0]["metric"])
+        ax.set_title(env_id, fontsize=9)
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    path = out / f"{REPORT_STEM}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _percent(change: Mapping[str, float]) -> str:
+    """A relative change's mean and interval in percent (``-50.1 % [-57.0, -43.2]``)."""
+    from uavgym.evaluation import _fmt
+
+    if math.isfinite(change["mean"]) and math.isfinite(change["low"]):
+        return f"{change['mean'] * 100:+.1f} % [{change['low'] * 100:+.1f}, {change['high'] * 100:+.1f}]"
+    return _fmt(change["mean"], sign=True)
 
 
 def build_parser(prog: str = "uavgym sweep") -> argparse.ArgumentParser:
@@ -395,10 +620,18 @@ def build_parser(prog: str = "uavgym sweep") -> argparse.ArgumentParser:
     p.add_argument("--env", metavar="ID", default=None, help="plain env id (= --set env_id=ID)")
     p.add_argument("--set", nargs="+", default=[], metavar="FIELD=V1,V2", help="RunConfig fields and their values")
     p.add_argument("--hyperparams", nargs="+", default=[], metavar="KEY=V1,V2", help="hyperparameters and their values")
+    p.add_argument("--samples", type=int, default=None, metavar="N",
+                   help="random search: N configurations drawn from the values (a uniform choice) and ranges "
+                        "(uniform(a,b), loguniform(a,b), randint(a,b)), each with every seed (default: the whole grid)")
+    p.add_argument("--search-seed", type=int, default=None, metavar="S",
+                   help="the random search's seed (default: 0, or the sweep file's); the same seed draws the same trials")
     p.add_argument("--out", required=True, metavar="DIR", help="the sweep's directory: one run directory per trial, the report")
     p.add_argument("--address", default=None, help="Ray cluster address (HOST:PORT or auto; default: a local Ray with this machine's cores)")
-    p.add_argument("--cpus-per-trial", type=float, default=1, help="CPUs Ray reserves per trial (default: %(default)s)")
+    p.add_argument("--cpus-per-trial", type=float, default=None,
+                   help="CPUs Ray reserves per trial (default: min(1, CPUs / trials), so that all trials share the cores "
+                        "when there are more trials than CPUs)")
     p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all; not with --address)")
+    p.add_argument("--no-progress", action="store_true", help="no overall progress bar on stderr")
     p.add_argument("--report", action="store_true", help="only write the report of the finished trials; train nothing")
     return p
 
@@ -408,7 +641,11 @@ def trials_from_args(args: argparse.Namespace) -> list[Trial]:
 
     :param args: the parsed command line
     """
-    grid: dict[str, Any] = read_sweep_file(args.file) if args.file else {"seeds": [], "set": {}, "hyperparams": {}}
+    grid: dict[str, Any] = (read_sweep_file(args.file) if args.file else
+                            {"seeds": [], "set": {}, "hyperparams": {}, "samples": None, "search_seed": 0})
+    for key in ("samples", "search_seed"):
+        if getattr(args, key) is not None:
+            grid[key] = getattr(args, key)
     if args.seeds is not None:
         grid["seeds"] = list(args.seeds)
     grid["seeds"] = grid["seeds"] or ([0] if not args.file else [])
@@ -418,7 +655,7 @@ def trials_from_args(args: argparse.Namespace) -> list[Trial]:
         for item in getattr(args, option[2:]):
             key, values = parse_values(item, option)
             grid[section][key] = values
-    return expand(grid["seeds"], grid["set"], grid["hyperparams"])
+    return expand(grid["seeds"], grid["set"], grid["hyperparams"], grid["samples"], grid["search_seed"])
 
 
 def check_address(address: str, timeout: float = 5.0) -> None:
@@ -457,7 +694,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "uavgym sweep") -> int:
         trials = trials_from_args(args)
     except ValueError as err:
         return error(str(err))
-    if not args.cpus_per_trial > 0:
+    if args.cpus_per_trial is not None and not args.cpus_per_trial > 0:
         return error(f"--cpus-per-trial must be > 0, got {args.cpus_per_trial}")
     out = Path(args.out)
     status: dict[str, dict[str, Any]] = {}
@@ -484,10 +721,16 @@ def main(argv: Sequence[str] | None = None, prog: str = "uavgym sweep") -> int:
             return error(f"cannot start Ray{' at ' + args.address if args.address else ''}: {str(err).splitlines()[0] if str(err) else type(err).__name__}")
         print(f"{len(trials)} trials -> {out}")
         try:
-            status = run_sweep(trials, out, args.cpus_per_trial)
+            status = run_sweep(trials, out, args.cpus_per_trial, progress=not args.no_progress)
         finally:
             ray.shutdown()
     document = report(trials, out, status)
     print(to_markdown(document))
     print(f"report written to {out}/{REPORT_STEM}.md, .csv, .json")
+    from uavgym.extras import MissingExtra
+
+    try:
+        print(f"plot written to {plot(document, out)}")
+    except MissingExtra as err:
+        print(f"no plot: {err}")
     return 1 if any(s["status"] == "failed" for s in status.values()) else 0

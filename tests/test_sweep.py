@@ -11,7 +11,7 @@ import pytest
 pytest.importorskip("ray")
 
 from agents.policy import controller_factory, load_policy  # noqa: E402
-from agents.sweep import expand, main, trials_from_args, build_parser  # noqa: E402
+from agents.sweep import Distribution, build_parser, expand, is_finished, main, shared_cpus, trials_from_args  # noqa: E402
 from agents.training import train  # noqa: E402
 from baselines import EXPERTS  # noqa: E402
 from uavgym.control import resolve  # noqa: E402
@@ -65,7 +65,13 @@ def test_the_table_is_the_mean_and_interval_over_training_seeds_of_evaluating_th
         assert group["value"]["mean"] == pytest.approx(np.mean(values), rel=1e-12)
         assert group["value"]["high"] == pytest.approx(np.mean(values) + half, rel=1e-9)
         assert group["change"]["mean"] == pytest.approx(np.mean(changes), rel=1e-9, abs=1e-12)
+        rivals = evaluate("uavgym/QuadrotorAttitude-v0", {n: resolve(t) for n, t in EXPERTS["uavgym/QuadrotorAttitude-v0"].items()
+                                                          if n != "paper"}, scenario=f"{tmp / 'short.py'}:SHORT", seeds=[1000, 1001])
+        best = min(rivals.controllers, key=lambda n: np.mean(rivals.values[n][metric]))
+        assert group["rival"] == best and group["rival_value"] == pytest.approx(np.mean(rivals.values[best][metric]), rel=1e-12)
+        assert group["change_rival"]["mean"] == pytest.approx(np.mean(values) / group["rival_value"] - 1, rel=1e-9)
     assert "residual-ppo on paper (beta=0.1)" in (out / "sweep.md").read_text()
+    assert (out / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len((out / "sweep.csv").read_text().splitlines()) == 5
 
 
@@ -113,6 +119,11 @@ def test_a_crashing_trial_is_a_failed_row_and_the_others_finish(tmp_path, capsys
     (["--set", "beta="], "empty grid"),
     (["--address", "127.0.0.1:1"], "no Ray cluster answers"),
     (["--address", "nowhere"], "--address must be"),
+    (["--samples", "0"], "samples must be a positive integer"),
+    (["--samples", "2", "--search-seed", "-1"], "search_seed must be an integer >= 0"),
+    (["--samples", "2", "--hyperparams", "learning_rate=normal(0,1)"], "unknown distribution 'normal'"),
+    (["--samples", "2", "--hyperparams", "learning_rate=uniform(1,1)"], "needs finite low < high"),
+    (["--cpus-per-trial", "0"], "--cpus-per-trial must be > 0"),
 ])
 def test_bad_input_is_one_line_and_exit_status_2(extra, word, tmp_path, capsys):
     assert main(["--out", str(tmp_path / "o"), *extra]) == 2
@@ -138,3 +149,70 @@ def test_a_sweep_file_is_the_same_grid(tmp_path):
         trials_from_args(build_parser().parse_args(["--file", str(tmp_path / "bad.yml"), "--out", "x"]))
     with pytest.raises(ValueError, match="empty grid"):
         expand([], {}, {})
+
+
+def test_a_sweep_killed_midway_resumes_without_rerunning_finished_trials(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    argv = tiny(tmp_path, "--num-cpus", "1", "--cpus-per-trial", "1", "--no-progress")  # one trial at a time
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-c", "import sys; from agents.sweep import main; sys.exit(main(sys.argv[1:]))", *argv],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.time() + 180
+        while not any(is_finished(d) for d in out.glob("*")) and proc.poll() is None and time.time() < deadline:
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGKILL)  # the driver and the local Ray it started, as a hard kill would
+    finally:
+        proc.wait()
+    time.sleep(3)  # a Ray worker whose raylet is gone exits within about a second; it may finish the trial it holds
+    finished = {d.name: (d / "model.zip").stat().st_mtime_ns for d in out.glob("*") if is_finished(d)}
+    assert 1 <= len(finished) < 4
+    import contextlib
+    import io
+
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(argv) == 0
+    lines = printed.getvalue()
+    assert all(f"{name}: finished before, skipped" in lines for name in finished)
+    assert lines.count(": done in") + lines.count(": resumed in") == 4 - len(finished)
+    assert {name: (out / name / "model.zip").stat().st_mtime_ns for name in finished} == finished
+    assert json.loads((out / "sweep.json").read_text())["groups"][0]["seeds"] == [0, 1]
+
+
+def test_a_random_search_draws_the_same_trials_for_the_same_search_seed(tmp_path):
+    def trials(*extra):
+        return trials_from_args(build_parser().parse_args(["--out", "x", "--seeds", "0", "1", "--set", "beta=0.1,0.2,0.3",
+                                                           "--hyperparams", "learning_rate=loguniform(1e-4,1e-3)",
+                                                           "n_epochs=randint(3,10)", *extra]))
+
+    drawn = trials("--samples", "4")
+    assert [t.name for t in drawn] == [t.name for t in trials("--samples", "4")]
+    assert [t.name for t in drawn] != [t.name for t in trials("--samples", "4", "--search-seed", "1")]
+    assert len(drawn) == 8 and [t.config.seed for t in drawn] == [0, 1] * 4
+    for t in drawn:
+        rate, epochs = t.config.hyperparams["learning_rate"], t.config.hyperparams["n_epochs"]
+        assert 1e-4 <= rate <= 1e-3 and float(f"{rate:.3g}") == rate and f"learning_rate={rate}" in t.name
+        assert isinstance(epochs, int) and 3 <= epochs <= 10 and t.config.beta in (0.1, 0.2, 0.3)
+    (tmp_path / "s.yml").write_text("samples: 4\nseeds: [0, 1]\nset: {beta: [0.1, 0.2, 0.3]}\n"
+                                    "hyperparams: {learning_rate: {loguniform: [1.0e-4, 1.0e-3]}, n_epochs: {randint: [3, 10]}}\n")
+    from_file = trials_from_args(build_parser().parse_args(["--out", "x", "--file", str(tmp_path / "s.yml")]))
+    assert [t.name for t in from_file] == [t.name for t in drawn]
+    with pytest.raises(ValueError, match="a range needs a random search"):
+        trials()
+    with pytest.raises(ValueError, match="7 samples asked of a grid of 6"):
+        trials_from_args(build_parser().parse_args(["--out", "x", "--samples", "7", "--set", "beta=0.1,0.2,0.3",
+                                                    "--hyperparams", "n_epochs=5,10"]))
+    with pytest.raises(ValueError, match="needs low > 0"):
+        Distribution("loguniform", 0.0, 1.0)
+
+
+def test_trials_share_the_cpus_when_there_are_more_trials_than_cpus():
+    assert shared_cpus(2, 3) == 0.66 and 3 * shared_cpus(2, 3) <= 2  # 3 seeds on 2 cores: all at once
+    assert shared_cpus(2, 2) == shared_cpus(2, 1) == shared_cpus(16, 3) == 1.0
+    assert shared_cpus(2, 100) == 0.25  # at most 4 trials per CPU
