@@ -19,7 +19,7 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 from agents.config import RunConfig
 
@@ -29,42 +29,85 @@ RESUME_TAKES = ("resume", "timesteps", "no_progress")
 _UNSET = object()
 
 
+def add_run_arguments(p: argparse.ArgumentParser, defaults: bool = True) -> None:
+    """The options that set a :class:`RunConfig` field (all but the seed and the hyperparameters), shared by
+    ``uavgym train`` and ``uavgym sweep``.
+
+    :param p: the parser to add them to
+    :param defaults: give each option RunConfig's default; False leaves an option that is not on the command
+        line out of the namespace (``uavgym sweep`` fixes only the fields that are given)
+    """
+    import gymnasium as gym
+
+    from agents.hyperparameters import ALGORITHM_NAMES
+
+    d = RunConfig()
+    ids = sorted(k for k in gym.registry if k.startswith("uavgym/") and "-Residual-" not in k)
+
+    def default(value: Any) -> Any:
+        return value if defaults else argparse.SUPPRESS
+
+    p.add_argument("--env", default=default(d.env_id), metavar="ID", help=f"plain env id, one of {', '.join(ids)} (default: {d.env_id})")
+    p.add_argument("--algo", default=default(d.algo), help=f"algorithm: {', '.join(ALGORITHM_NAMES)} (default: {d.algo})")
+    p.add_argument("--pure", action="store_true", default=default(False), help="pure RL on the plain env (no expert)")
+    p.add_argument("--expert", default=default(d.expert), help=f"controller the residual corrects, any of the env's (default: {d.expert})")
+    p.add_argument("--beta", type=float, default=default(None), help="residual authority, fraction of the input limit (default: beta of the hyperparameter file)")
+    p.add_argument("--action-repeat", type=int, default=default(d.action_repeat), help=f"control periods per agent step (default: {d.action_repeat})")
+    p.add_argument("--timesteps", type=int, default=default(None),
+                   help="agent steps (default: n_timesteps of the hyperparameter file; with --resume: the new total)")
+    p.add_argument("--n-envs", type=int, default=default(None), help="parallel training copies (default: n_envs of the hyperparameter file)")
+    p.add_argument("--train-scenario", default=default(d.train_scenario), help=f"(default: {d.train_scenario})")
+    p.add_argument("--eval-scenario", default=default(d.eval_scenario), help=f"(default: {d.eval_scenario})")
+    p.add_argument("--eval-seeds", type=int, default=default(d.eval_seeds), help=f"held-out evaluation seeds (default: {d.eval_seeds})")
+    p.add_argument("--eval-seed-start", type=int, default=default(d.eval_seed_start), help=f"first evaluation seed (default: {d.eval_seed_start})")
+    p.add_argument("--error-scale", type=float, nargs="+", default=default(None), help="reward's error scale, one or one per axis (default: the env's)")
+    p.add_argument("--error-shape", default=default(d.error_shape), help="reward's error cost: rational or exponential (default: the env's)")
+    p.add_argument("--checkpoint-every", type=int, default=default(d.checkpoint_every), help=f"agent steps (default: {d.checkpoint_every})")
+    p.add_argument("--monitor-every", type=int, default=default(d.monitor_every),
+                   help=f"agent steps between held-out evaluations logged to TensorBoard, 0 for none (default: {d.monitor_every})")
+
+
+RUN_OPTION_FIELDS = {"env": "env_id", "pure": "residual"}
+"""Options of :func:`add_run_arguments` whose RunConfig field has another name (``--pure`` is ``residual=False``)."""
+
+
+def run_fields(args: argparse.Namespace) -> dict[str, Any]:
+    """The RunConfig fields that the options of :func:`add_run_arguments` in ``args`` set.
+
+    :param args: a parsed command line (options left out of it are left out of the result)
+    """
+    import dataclasses
+
+    names = {f.name for f in dataclasses.fields(RunConfig)}
+    fields: dict[str, Any] = {}
+    for key, value in vars(args).items():
+        field = RUN_OPTION_FIELDS.get(key, key)
+        if field not in names or field in ("seed", "hyperparams"):
+            continue
+        if key == "pure":
+            value = not value
+        elif key == "error_scale" and value is not None and len(value) == 1:
+            value = value[0]
+        fields[field] = value
+    return fields
+
+
 def build_parser(prog: str = "uavgym train") -> argparse.ArgumentParser:
     """The training command's options, with their choices and defaults in ``--help``.
 
     :param prog: the command's name in usage and error lines
     """
-    import gymnasium as gym
-
-    from agents.hyperparameters import ALGORITHM_NAMES, HYPERPARAMS_DIR
+    from agents.hyperparameters import HYPERPARAMS_DIR
     from baselines import EXPERTS
 
     d = RunConfig()
-    ids = sorted(k for k in gym.registry if k.startswith("uavgym/") and "-Residual-" not in k)
     experts = "; ".join(f"{i.split('/')[1]}: {', '.join(names)}" for i, names in EXPERTS.items())
     p = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog=f"experts per env: {experts}\nscenarios: see `uavgym list`")
-    p.add_argument("--env", default=d.env_id, metavar="ID", help=f"plain env id, one of {', '.join(ids)} (default: %(default)s)")
-    p.add_argument("--algo", default=d.algo, help=f"algorithm: {', '.join(ALGORITHM_NAMES)} (default: %(default)s)")
-    p.add_argument("--pure", action="store_true", help="pure RL on the plain env (no expert)")
-    p.add_argument("--expert", default=d.expert, help="controller the residual corrects, any of the env's (default: %(default)s)")
-    p.add_argument("--beta", type=float, default=None, help="residual authority, fraction of the input limit (default: beta of the hyperparameter file)")
-    p.add_argument("--action-repeat", type=int, default=d.action_repeat, help="control periods per agent step (default: %(default)s)")
-    p.add_argument("--timesteps", type=int, default=None,
-                   help="agent steps (default: n_timesteps of the hyperparameter file; with --resume: the new total)")
-    p.add_argument("--n-envs", type=int, default=None, help="parallel training copies (default: n_envs of the hyperparameter file)")
+    add_run_arguments(p)
     p.add_argument("--hyperparams", nargs="+", default=[], metavar="KEY=VALUE",
                    help=f"override entries of {HYPERPARAMS_DIR}/<algo>.yml, e.g. learning_rate=1e-3 policy_kwargs.net_arch=[128,128]")
     p.add_argument("--seed", type=int, default=d.seed, help="training seed; copy i is seeded seed + i (default: %(default)s)")
-    p.add_argument("--train-scenario", default=d.train_scenario, help="(default: %(default)s)")
-    p.add_argument("--eval-scenario", default=d.eval_scenario, help="(default: %(default)s)")
-    p.add_argument("--eval-seeds", type=int, default=d.eval_seeds, help="held-out evaluation seeds (default: %(default)s)")
-    p.add_argument("--eval-seed-start", type=int, default=d.eval_seed_start, help="first evaluation seed (default: %(default)s)")
-    p.add_argument("--error-scale", type=float, nargs="+", default=None, help="reward's error scale, one or one per axis (default: the env's)")
-    p.add_argument("--error-shape", default=d.error_shape, help="reward's error cost: rational or exponential (default: the env's)")
-    p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every, help="agent steps (default: %(default)s)")
-    p.add_argument("--monitor-every", type=int, default=d.monitor_every,
-                   help="agent steps between held-out evaluations logged to TensorBoard, 0 for none (default: %(default)s)")
     p.add_argument("--out", default="runs", help="parent directory of runs (default: %(default)s)")
     p.add_argument("--name", default=None, help="run name (default: <algo>-<residual|pure>-<seed>-<time>)")
     p.add_argument("--resume", metavar="DIR", default=None,
@@ -92,27 +135,7 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
     """The run configuration of the command line (a ValueError for a malformed ``--hyperparams``)."""
     from agents.hyperparameters import parse_overrides
 
-    scale = args.error_scale
-    return RunConfig(
-        env_id=args.env,
-        algo=args.algo,
-        residual=not args.pure,
-        expert=args.expert,
-        beta=args.beta,
-        action_repeat=args.action_repeat,
-        timesteps=args.timesteps,
-        seed=args.seed,
-        n_envs=args.n_envs,
-        train_scenario=args.train_scenario,
-        eval_scenario=args.eval_scenario,
-        eval_seeds=args.eval_seeds,
-        eval_seed_start=args.eval_seed_start,
-        checkpoint_every=args.checkpoint_every,
-        monitor_every=args.monitor_every,
-        error_scale=scale[0] if scale is not None and len(scale) == 1 else scale,
-        error_shape=args.error_shape,
-        hyperparams=parse_overrides(args.hyperparams),
-    )
+    return RunConfig(**run_fields(args), seed=args.seed, hyperparams=parse_overrides(args.hyperparams))
 
 
 def compare(config: RunConfig, run_dir: Path) -> str:

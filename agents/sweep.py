@@ -615,9 +615,10 @@ def build_parser(prog: str = "uavgym sweep") -> argparse.ArgumentParser:
     """
     p = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog=f"--set keys (RunConfig fields): {', '.join(SET_KEYS)}")
+    from agents.cli import add_run_arguments
+
     p.add_argument("--file", metavar="YAML", help="sweep file with seeds, set and hyperparams")
     p.add_argument("--seeds", type=int, nargs="+", default=None, help="training seeds (default: those of --file, else 0)")
-    p.add_argument("--env", metavar="ID", default=None, help="plain env id (= --set env_id=ID)")
     p.add_argument("--set", nargs="+", default=[], metavar="FIELD=V1,V2", help="RunConfig fields and their values")
     p.add_argument("--hyperparams", nargs="+", default=[], metavar="KEY=V1,V2", help="hyperparameters and their values")
     p.add_argument("--samples", type=int, default=None, metavar="N",
@@ -633,6 +634,7 @@ def build_parser(prog: str = "uavgym sweep") -> argparse.ArgumentParser:
     p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all; not with --address)")
     p.add_argument("--no-progress", action="store_true", help="no overall progress bar on stderr")
     p.add_argument("--report", action="store_true", help="only write the report of the finished trials; train nothing")
+    add_run_arguments(p.add_argument_group("uavgym train's options, fixed for every trial (= --set FIELD=VALUE)"), defaults=False)
     return p
 
 
@@ -649,11 +651,15 @@ def trials_from_args(args: argparse.Namespace) -> list[Trial]:
     if args.seeds is not None:
         grid["seeds"] = list(args.seeds)
     grid["seeds"] = grid["seeds"] or ([0] if not args.file else [])
-    if args.env is not None:
-        grid["set"]["env_id"] = [args.env]
+    from agents.cli import run_fields
+
+    fixed = run_fields(args)
+    grid["set"].update({field: [value] for field, value in fixed.items()})
     for option, section in (("--set", "set"), ("--hyperparams", "hyperparams")):
         for item in getattr(args, option[2:]):
             key, values = parse_values(item, option)
+            if section == "set" and key in fixed:
+                raise ValueError(f"{key} is given twice, by its own option and by --set; give it once")
             grid[section][key] = values
     return expand(grid["seeds"], grid["set"], grid["hyperparams"], grid["samples"], grid["search_seed"])
 

@@ -216,3 +216,18 @@ def test_trials_share_the_cpus_when_there_are_more_trials_than_cpus():
     assert shared_cpus(2, 3) == 0.66 and 3 * shared_cpus(2, 3) <= 2  # 3 seeds on 2 cores: all at once
     assert shared_cpus(2, 2) == shared_cpus(2, 1) == shared_cpus(16, 3) == 1.0
     assert shared_cpus(2, 100) == 0.25  # at most 4 trials per CPU
+
+
+def test_a_trial_has_the_configuration_of_the_same_train_command():
+    from agents.cli import config_from_args, parse_args
+
+    options = ["--env", "uavgym/SlungLoad-v0", "--pure", "--timesteps", "5000", "--n-envs", "16", "--eval-seeds", "3",
+               "--error-scale", "0.01", "--monitor-every", "0"]
+    trials = trials_from_args(build_parser().parse_args([*options, "--seeds", "0", "4", "--out", "x",
+                                                         "--hyperparams", "learning_rate=1e-3"]))
+    for trial, seed in zip(trials, (0, 4)):
+        alone = config_from_args(parse_args([*options, "--seed", str(seed), "--hyperparams", "learning_rate=1e-3"]))
+        alone.validate()  # as train.py does: the budget and hyperparameters resolved from the file
+        assert trial.config == alone and trial.config.hyperparams["learning_rate"] == 1e-3
+    with pytest.raises(ValueError, match="given twice"):
+        trials_from_args(build_parser().parse_args(["--beta", "0.1", "--set", "beta=0.2", "--out", "x"]))
