@@ -1,17 +1,14 @@
-"""Compiled twin of :meth:`baselines.quadrotor_attitude.FiniteTimeBackstepping.act` (numba).
+"""The attitude expert's ``act``, written once: :meth:`baselines.quadrotor_attitude.FiniteTimeBackstepping.act`
+runs :func:`backstepping_act`, compiled with numba or, with kernels off, as this Python source.
 
-The numpy code in :mod:`baselines.quadrotor_attitude`, :mod:`baselines.observers` and
-:mod:`baselines.command_filter` is the specification; :func:`backstepping_act` repeats its arithmetic in the
-same order, one copy at a time, in one compiled loop. At N = 1 a numpy ``act`` is ~70 small array operations
-whose per-call overhead (not their arithmetic) is what it costs; the kernel removes that.
-
-It agrees with the numpy path to ~1e-15 per call, not bit for bit: numpy's ``tan`` and ``power`` are its own
-SIMD routines where the kernel calls the C library's, and ``np.matmul`` of a 3x3 matrix and a vector sums
-with fused multiply-adds where the kernel sums the three products left to right. ``tests/test_expert_kernels.py``
-compares the two paths over whole rollouts (to 1e-12).
-
-Used when :func:`uavgym.kernels.enabled` (numba importable, ``UAVGYM_NUMBA`` not ``0``). Importing this
-module imports numba.
+One copy at a time, in one loop: the momentum disturbance observer, the virtual law, the finite-time
+command filter, the control law and the compensation signals (the equations: the class docstring of
+:class:`~baselines.quadrotor_attitude.FiniteTimeBackstepping`). At N = 1 a numpy ``act`` was ~70 small array
+operations whose per-call overhead (not their arithmetic) was what it cost. ``tests/test_expert_kernels.py``
+checks it over whole rollouts against a numpy writing of the same equations built from
+:mod:`baselines.observers` and :mod:`baselines.command_filter` (to 1e-12: numpy's ``tan`` and ``power`` are
+its own SIMD routines where this calls the C library's, and ``np.matmul`` sums with fused multiply-adds where
+this sums the three products left to right).
 """
 
 from __future__ import annotations
@@ -19,27 +16,17 @@ from __future__ import annotations
 import math
 
 from uavgym.kernels import njit
+from uavgym.kernels.scalar import clip as saturate, sign
 
-# layout of the ``params`` vector (see FiniteTimeBackstepping._kernel_params)
+# layout of the ``params`` vector (see FiniteTimeBackstepping._kernel_args)
 D1, D2, M1, M2, L1, L2, RHO1, RHO2, EPS1, EPS2, P, POWER, LIMIT, DT = range(14)
 NUM_PARAMS = 14
 
-LAW_EXPERT = 0
-"""alpha_d and the rate feedback of :class:`~baselines.quadrotor_attitude.FiniteTimeBackstepping`."""
-LAW_PRINTED = 1
-"""... and of :class:`~baselines.quadrotor_attitude.PrintedLawBackstepping` (the paper's laws as printed)."""
-
-
-@njit
-def sign(x):
-    """np.sign(x) of a float (0 at 0, NaN at NaN)."""
-    if x > 0.0:
-        return 1.0
-    if x < 0.0:
-        return -1.0
-    if x == 0.0:
-        return 0.0
-    return x
+LAWS = {"expert": 0, "printed": 1}
+"""The control laws the kernel knows: ``"expert"``, alpha_d and the rate feedback of
+:class:`~baselines.quadrotor_attitude.FiniteTimeBackstepping`; ``"printed"``, those of
+:class:`~baselines.quadrotor_attitude.PrintedLawBackstepping` (the paper's laws as printed)."""
+LAW_EXPERT, LAW_PRINTED = LAWS["expert"], LAWS["printed"]
 
 
 @njit
@@ -52,16 +39,6 @@ def signed_power(x, power):
 def signed_sqrt(x):
     """[x]^(1/2) (numpy computes ``|x| ** 0.5`` as a square root)."""
     return sign(x) * math.sqrt(abs(x))
-
-
-@njit
-def saturate(v, limit):
-    """np.minimum(np.maximum(v, -limit), limit) (a NaN stays NaN)."""
-    if v < -limit:
-        v = -limit
-    if v > limit:
-        return limit
-    return v
 
 
 @njit

@@ -11,29 +11,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from baselines.command_filter import FiniteTimeCommandFilter, signed_power
+from baselines.command_filter import FiniteTimeCommandFilter
 from baselines.observers import MomentumDisturbanceObserver
 from uavgym.control import ControlSpec, Measurement, Restarts
-from uavgym.kernels import enabled as kernels_enabled
-from uavgym.plants.quadrotor_attitude import (
-    AttitudeParams,
-    euler_rate_matrix,
-    euler_rate_matrix_inverse,
-    gyroscopic_torque,
-    mat_vec,
-)
-
-
-_KERNEL = []
-
-
-def _kernel():
-    """:func:`baselines.kernels.backstepping_act`, imported (with numba) on first use."""
-    if not _KERNEL:
-        from baselines.kernels import backstepping_act
-
-        _KERNEL.append(backstepping_act)
-    return _KERNEL[0]
+from uavgym.kernels import python_of
+from uavgym.plants.quadrotor_attitude import AttitudeParams, euler_rate_matrix_inverse, mat_vec
 
 
 @dataclass(frozen=True)
@@ -101,6 +83,9 @@ class FiniteTimeBackstepping:
     :param gains: :class:`BacksteppingGains`; the paper's by default
     """
 
+    law = "expert"
+    """The virtual law and rate feedback (a key of :data:`baselines.kernels.LAWS`): the reading above."""
+
     def __init__(self, spec: ControlSpec, num_envs: int = 1, gains: BacksteppingGains | None = None) -> None:
         if not isinstance(spec.model, AttitudeParams):
             raise TypeError(f"{type(self).__name__} controls the attitude plant; got a model {type(spec.model).__name__}")
@@ -115,10 +100,9 @@ class FiniteTimeBackstepping:
         self.kappa1 = np.zeros(shape)
         self.kappa2 = np.zeros(shape)
         self._restarts = Restarts(num_envs)
-        self.use_kernel = self._kernel_law() is not None and kernels_enabled()
-        """Run :func:`baselines.kernels.backstepping_act` instead of the numpy code below (same arithmetic, to
-        ~1e-15 per call; see :mod:`baselines.kernels`). On when numba is usable and ``UAVGYM_NUMBA`` is not
-        ``0``, and only for the control laws the kernel knows (a subclass that overrides them runs numpy)."""
+        self.use_kernel = True
+        """Run :func:`baselines.kernels.backstepping_act` compiled (True) or as its Python source (False): the
+        same arithmetic (with kernels off, :func:`uavgym.kernels.enabled`, both are the Python source)."""
         self._kernel_cache: tuple | None = None
 
     @classmethod
@@ -133,24 +117,6 @@ class FiniteTimeBackstepping:
     def reset(self, seed: int | None = None, mask: np.ndarray | None = None) -> None:
         """Restart the observer, filter and compensation signals of all copies (or of ``mask``)."""
         self._restarts.request(mask)
-
-    def _virtual_law(self, Winv: np.ndarray, z1: np.ndarray, ref_rate: np.ndarray) -> np.ndarray:
-        g = self.gains
-        gamma1 = z1 - self.kappa1
-        rhs = ref_rate - g.d1 * z1 - g.m1 * signed_power(gamma1, 2 * g.p - 1)
-        return mat_vec(Winv, rhs)
-
-    def _rate_feedback(self, z2: np.ndarray, gamma2: np.ndarray) -> np.ndarray:
-        g = self.gains
-        return g.d2 * z2 + g.m2 * signed_power(gamma2, 2 * g.p - 1)
-
-    def _kernel_law(self) -> int | None:
-        """The kernel's code for this class's control laws, or None where the kernel does not have them."""
-        laws = (type(self)._virtual_law, type(self)._rate_feedback, type(self).act)
-        for code, cls in ((0, FiniteTimeBackstepping), (1, PrintedLawBackstepping)):
-            if laws == (cls._virtual_law, cls._rate_feedback, FiniteTimeBackstepping.act):
-                return code
-        return None
 
     def _kernel_args(self) -> tuple:
         """(J, params, law, has_limit) for the kernel, rebuilt when the gains, spec or inertia change."""
@@ -168,13 +134,15 @@ class FiniteTimeBackstepping:
         limit = self.filter.limit
         params[[kernels.P, kernels.POWER, kernels.LIMIT, kernels.DT]] = g.p, 2 * g.p - 1, np.nan if limit is None else limit, spec.dt
         J_arr = np.ascontiguousarray(np.broadcast_to(np.asarray(J, dtype=float), (3,)))
-        args = (J_arr, params, self._kernel_law(), limit is not None)
+        args = (J_arr, params, kernels.LAWS[self.law], limit is not None)
         self._kernel_cache = (g, spec, J, args)
         return args
 
-    def _act_kernel(self, m: Measurement) -> np.ndarray:
+    def act(self, m: Measurement) -> np.ndarray:
+        """The torque command (N, 3), N m, for the measurement ``m`` (:func:`baselines.kernels.backstepping_act`)."""
+        from baselines.kernels import backstepping_act
+
         J, params, law, has_limit = self._kernel_args()
-        kernel = _kernel()
         obs, filt = self.observer, self.filter
         shape = obs.estimate.shape
         n = shape[0]
@@ -182,46 +150,13 @@ class FiniteTimeBackstepping:
             raise ValueError(f"{type(self).__name__} was built for {n} copies of the attitude plant; got a measurement "
                              f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
         estimate, tau = np.empty(shape), np.empty(shape)
+        kernel = backstepping_act if self.use_kernel else python_of(backstepping_act)
         kernel(
             m.y, m.reference, m.last_input, m.first, self._restarts.pending, J, params, law, has_limit,
             obs.h_hat, obs.integral, obs.estimate, obs._innovation, obs._rate, filt.x1, filt.x2,
             self.kappa1, self.kappa2, estimate, tau,
         )
         obs.estimate = estimate
-        return tau
-
-    def act(self, m: Measurement) -> np.ndarray:
-        if self.use_kernel:
-            return self._act_kernel(m)
-        g, dt, J = self.gains, self.spec.dt, self.J
-        attitude, omega = m.y[:, :3], m.y[:, 3:]
-        start = self._restarts.take(m.first)
-        any_start = bool(start.any())
-        running = ~start
-        W = euler_rate_matrix(attitude)
-        WT = np.swapaxes(W, 1, 2)
-        z1 = attitude - m.reference[:, 0]
-
-        gyro = gyroscopic_torque(omega, J)
-        if any_start:
-            self.observer.start(start, J * omega)
-            self.kappa1[start] = 0.0
-            self.kappa2[start] = 0.0
-        d_hat = self.observer.update(dt, J * omega, -gyro, m.last_input, running)
-
-        alpha_d = self._virtual_law(euler_rate_matrix_inverse(attitude), z1, m.reference[:, 1])
-        if any_start:
-            self.filter.start(start, alpha_d)
-        alpha, alpha_dot = self.filter.step(dt, alpha_d)
-
-        z2 = omega - alpha
-        gamma2 = z2 - self.kappa2
-        tau = gyro - d_hat + J * (alpha_dot - self._rate_feedback(z2, gamma2) - mat_vec(WT, z1))
-
-        kappa1_dot = -g.d1 * self.kappa1 + mat_vec(W, alpha - alpha_d + self.kappa2) - g.l1 * np.sign(self.kappa1)
-        kappa2_dot = -g.d2 * self.kappa2 - mat_vec(WT, self.kappa1) - g.l2 * np.sign(self.kappa2)
-        self.kappa1 = self.kappa1 + dt * kappa1_dot
-        self.kappa2 = self.kappa2 + dt * kappa2_dot
         return tau
 
 
@@ -251,15 +186,7 @@ class PrintedLawBackstepping(FiniteTimeBackstepping):
     the gains as :class:`FiniteTimeBackstepping` does.
     """
 
-    def _virtual_law(self, Winv: np.ndarray, z1: np.ndarray, ref_rate: np.ndarray) -> np.ndarray:
-        g = self.gains
-        gamma1 = z1 - self.kappa1
-        rhs = ref_rate - g.m1 * signed_power(z1, g.p) - signed_power(gamma1, 2 * g.p - 1)
-        return mat_vec(Winv, rhs)
-
-    def _rate_feedback(self, z2: np.ndarray, gamma2: np.ndarray) -> np.ndarray:
-        g = self.gains
-        return g.m2 * signed_power(gamma2, g.p) + signed_power(gamma2, 2 * g.p - 1)
+    law = "printed"
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,11 @@
-"""The compiled expert (baselines.kernels.backstepping_act) against its numpy specification.
+"""The expert's one source (baselines.kernels.backstepping_act) against a numpy writing of its equations.
 
-The two paths agree to 1e-12, not bit for bit (numpy's SIMD ``tan`` and ``power`` and its fused-multiply-add
-``matmul`` against the C library and left-to-right sums; see baselines/kernels.py). Compared over whole
-rollouts on every scenario, and on a vector env whose copies are reset by mask, by autoreset
-(``measurement.first``) and at different times.
+:func:`numpy_act` below writes the paper's laws (the class docstring of FiniteTimeBackstepping) in numpy from
+the observer and command filter of baselines.observers and baselines.command_filter: the check that the
+kernel computes those equations. The two agree to 1e-12, not bit for bit (numpy's SIMD ``tan`` and ``power``
+and its fused-multiply-add ``matmul`` against the C library and left-to-right sums; see baselines/kernels.py).
+Compared over whole rollouts on every scenario, and on a vector env whose copies are reset by mask, by
+autoreset (``measurement.first``) and at different times.
 """
 
 import gymnasium as gym
@@ -12,8 +14,10 @@ import pytest
 
 import uavgym  # noqa: F401
 from baselines import quadrotor_attitude as qa
+from baselines.command_filter import signed_power
 from baselines.quadrotor_attitude import FiniteTimeBackstepping, LiteratureBackstepping, PrintedLawBackstepping
 from uavgym import kernels
+from uavgym.plants.quadrotor_attitude import euler_rate_matrix, euler_rate_matrix_inverse, gyroscopic_torque, mat_vec
 from uavgym.rollout import rollout
 from uavgym.scenarios.quadrotor_attitude import SCENARIOS
 
@@ -24,12 +28,52 @@ CONTROLLERS = (FiniteTimeBackstepping, LiteratureBackstepping, PrintedLawBackste
 TOL = 1e-12
 
 
+def numpy_act(c, m):
+    """One ``act`` of controller ``c`` in numpy (observer, virtual law, command filter, control law and
+    compensation signals of the FiniteTimeBackstepping docstring; ``c.law`` picks the printed laws)."""
+    g, dt, J = c.gains, c.spec.dt, c.J
+    attitude, omega = m.y[:, :3], m.y[:, 3:]
+    start = c._restarts.take(m.first)
+    W = euler_rate_matrix(attitude)
+    WT = np.swapaxes(W, 1, 2)
+    z1 = attitude - m.reference[:, 0]
+    gyro = gyroscopic_torque(omega, J)
+    if start.any():
+        c.observer.start(start, J * omega)
+        c.kappa1[start] = 0.0
+        c.kappa2[start] = 0.0
+    d_hat = c.observer.update(dt, J * omega, -gyro, m.last_input, ~start)
+    gamma1 = z1 - c.kappa1
+    if c.law == "expert":
+        rhs = m.reference[:, 1] - g.d1 * z1 - g.m1 * signed_power(gamma1, 2 * g.p - 1)
+    else:
+        rhs = m.reference[:, 1] - g.m1 * signed_power(z1, g.p) - signed_power(gamma1, 2 * g.p - 1)
+    alpha_d = mat_vec(euler_rate_matrix_inverse(attitude), rhs)
+    if start.any():
+        c.filter.start(start, alpha_d)
+    alpha, alpha_dot = c.filter.step(dt, alpha_d)
+    z2 = omega - alpha
+    gamma2 = z2 - c.kappa2
+    if c.law == "expert":
+        feedback = g.d2 * z2 + g.m2 * signed_power(gamma2, 2 * g.p - 1)
+    else:
+        feedback = g.m2 * signed_power(gamma2, g.p) + signed_power(gamma2, 2 * g.p - 1)
+    tau = gyro - d_hat + J * (alpha_dot - feedback - mat_vec(WT, z1))
+    kappa1_dot = -g.d1 * c.kappa1 + mat_vec(W, alpha - alpha_d + c.kappa2) - g.l1 * np.sign(c.kappa1)
+    kappa2_dot = -g.d2 * c.kappa2 - mat_vec(WT, c.kappa1) - g.l2 * np.sign(c.kappa2)
+    c.kappa1 = c.kappa1 + dt * kappa1_dot
+    c.kappa2 = c.kappa2 + dt * kappa2_dot
+    return tau
+
+
+def numpy_twin(cls):
+    """``cls`` with :func:`numpy_act` as its ``act``."""
+    return type(f"Numpy{cls.__name__}", (cls,), {"act": numpy_act})
+
+
 def pair(cls, spec, num_envs=1):
-    """The same controller twice: compiled and numpy."""
-    compiled, numpy_ = cls(spec, num_envs), cls(spec, num_envs)
-    numpy_.use_kernel = False
-    assert compiled.use_kernel
-    return compiled, numpy_
+    """The same controller twice: the kernel and the numpy writing of its equations."""
+    return cls(spec, num_envs), numpy_twin(cls)(spec, num_envs)
 
 
 def assert_close(a, b, what):
@@ -52,18 +96,16 @@ def assert_same_state(a, b, what):
         assert_close(sa[key], sb[key], f"{what}: {key}")
 
 
-def test_kernel_is_used_only_for_the_laws_it_has(monkeypatch):
-    spec = gym.make(ENV_ID).unwrapped.control_spec
-    for cls in CONTROLLERS:
-        assert cls(spec).use_kernel
-
-    class Other(FiniteTimeBackstepping):
-        def _rate_feedback(self, z2, gamma2):
-            return 2.0 * super()._rate_feedback(z2, gamma2)
-
-    assert not Other(spec).use_kernel
-    monkeypatch.setattr(qa, "kernels_enabled", lambda: False)  # what UAVGYM_NUMBA=0 gives
-    assert not FiniteTimeBackstepping(spec).use_kernel
+def test_the_python_source_of_the_kernel_is_what_runs_without_numba():
+    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
+    out = []
+    for use_kernel in (True, False):
+        env = gym.make(ENV_ID, scenario="paper-step")
+        controller = FiniteTimeBackstepping(env.unwrapped.control_spec, 1)
+        controller.use_kernel = use_kernel
+        out.append(rollout(env, controller, seed=7))
+    assert out[0]["steps"] == out[1]["steps"] > 100
+    assert_close(out[0]["applied_input"], out[1]["applied_input"], "applied_input")
 
 
 @pytest.mark.parametrize("cls", CONTROLLERS, ids=lambda c: c.__name__)
@@ -71,11 +113,9 @@ def test_kernel_is_used_only_for_the_laws_it_has(monkeypatch):
 def test_rollout_matches_numpy(cls, scenario):
     """Full closed-loop rollouts: the compiled expert flies the same trajectory as the numpy one."""
     out = []
-    for use_kernel in (True, False):
+    for make in (cls, numpy_twin(cls)):
         env = gym.make(ENV_ID, scenario=scenario)
-        controller = cls(env.unwrapped.control_spec, 1)
-        controller.use_kernel = use_kernel
-        out.append(rollout(env, controller, seed=7))
+        out.append(rollout(env, make(env.unwrapped.control_spec, 1), seed=7))
     compiled, reference = out
     assert compiled["steps"] == reference["steps"] and compiled["termination"] == reference["termination"]
     assert compiled["steps"] > 100

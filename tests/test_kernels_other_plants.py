@@ -1,5 +1,5 @@
-"""The compiled kernels of the 6-DOF and delay plants against their numpy twins (to 1e-12), and the
-shortcuts that come with them (fixed starts, kept observations) against the per-copy code."""
+"""The compiled kernels of the 6-DOF and delay plants against the numpy models (to 1e-12) and against their
+Python source, and the shortcuts that come with them (fixed starts, kept observations) against the per-copy code."""
 
 import dataclasses
 
@@ -46,16 +46,57 @@ def _assert_close(compiled, numpy_path):
 
 
 @needs_kernels
+@pytest.mark.parametrize("perturbation", [None, "step-disturbance", "mass+30"])
+def test_trajectory_step_kernel_matches_the_numpy_model(perturbation):
+    """One period of the compiled step against the documented model (plants.quadrotor_6dof, numpy) under the
+    integrator, the thrust saturation, the rotor mapping and the envelope, from random states and commands."""
+    from uavgym.effects.saturation import saturate_about
+    from uavgym.envs.quadrotor_6dof import TrajectoryBatch
+    from uavgym.integrators import integrate_zoh
+    from uavgym.perturbations import perturb
+    from uavgym.plants import quadrotor_6dof as plant
+    from uavgym.scenarios.quadrotor_6dof import get_scenario
+
+    scenario = get_scenario("randomized") if perturbation is None else perturb(get_scenario("randomized"), perturbation)
+    n = 300
+    batch = TrajectoryBatch(scenario, n, TrackingReward())
+    batch.reset([np.random.default_rng(i) for i in range(n)], range(n))
+    rng = np.random.default_rng(1)
+    batch.x = np.concatenate([rng.uniform(-3, 3, (n, 3)), rng.uniform(-1.4, 1.4, (n, 3)), rng.uniform(-3, 3, (n, 3)),
+                              rng.uniform(-25, 25, (n, 3))], axis=1)
+    batch.step_count[:] = rng.integers(0, 3000, n)
+    batch.t = batch.step_count * batch.dt
+    command = rng.uniform(-1, 11, (n, 4))
+    x0, t0, p = batch.x.copy(), batch.t.copy(), scenario.plant
+    applied, saturated = saturate_about(command, batch.input_center, batch.input_half)
+    body = plant.thrusts_to_inputs(applied, p.arm_length, p.drag_coefficient)
+    expected = integrate_zoh(
+        lambda x, tau: plant.derivatives(x, body, batch.disturbance.value(t0 + tau), batch.mass, batch.J, p.gravity),
+        x0, batch.dt, batch.substeps,
+    )
+    _, code, _, info = batch.step(command)
+    np.testing.assert_allclose(batch.x, expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(info["body_input"], body, rtol=1e-12, atol=1e-12)
+    assert info["saturated"].tolist() == saturated.tolist()
+    np.testing.assert_allclose(info["disturbance"], batch.disturbance.value(batch.t), rtol=1e-12, atol=1e-12)
+    tilt = (np.abs(expected[:, 3:5]) > plant.MAX_TILT).any(axis=1)
+    fast = (np.abs(expected[:, 9:12]) > plant.MAX_RATE).any(axis=1)
+    far = np.linalg.norm(info["tracking_error"][:, :3], axis=1) > plant.MAX_POSITION_ERROR
+    assert code.tolist() == np.where(tilt, 2, np.where(fast, 3, np.where(far, 4, 0))).tolist()
+    np.testing.assert_allclose(batch.current_observation(), batch.observation(batch.measurement()), rtol=1e-5, atol=1e-6)
+
+
+@needs_kernels
 @pytest.mark.parametrize("scenario", sorted(TRAJECTORY_SCENARIOS))
 @pytest.mark.parametrize("shape", ["rational", "exponential"])
-def test_trajectory_step_kernel_matches_the_numpy_step(scenario, shape):
+def test_trajectory_compiled_step_matches_its_python_source(scenario, shape):
     reward = TrackingReward(error_scale=0.1, error_shape=shape)
     env_id = "uavgym/QuadrotorTrajectory-v0"
     _assert_close(_run(env_id, scenario, True, 4, reward), _run(env_id, scenario, False, 4, reward))
 
 
 @needs_kernels
-def test_trajectory_step_kernel_matches_the_numpy_step_when_the_state_diverges():
+def test_trajectory_compiled_step_matches_its_python_source_when_the_state_diverges():
     from uavgym.plants.quadrotor_6dof import QuadrotorParams
 
     env_id = "uavgym/QuadrotorTrajectory-v0"
@@ -75,7 +116,7 @@ def test_trajectory_step_kernel_matches_the_numpy_step_when_the_state_diverges()
 
 
 @needs_kernels
-def test_trajectory_kernel_without_disturbance_matches_the_numpy_step():
+def test_trajectory_compiled_step_without_disturbance_matches_its_python_source():
     from uavgym.scenarios.quadrotor_6dof import get_scenario
 
     scenario = dataclasses.replace(get_scenario("randomized"), name="calm", disturbance=None)
@@ -116,11 +157,10 @@ def test_delay_integrate_kernel_matches_the_numpy_integrator():
 @pytest.mark.parametrize("scenario", ["paper", "paper-nominal"])
 def test_trajectory_fixed_start_sets_what_the_per_copy_draws_set(scenario):
     from uavgym.envs.quadrotor_6dof import DEFAULT_REWARD, TrajectoryBatch
-    from uavgym.plants.quadrotor_6dof import QuadrotorParams
     from uavgym.scenarios.quadrotor_6dof import get_scenario
 
-    fast = TrajectoryBatch(get_scenario(scenario), QuadrotorParams(), 5, DEFAULT_REWARD)
-    slow = TrajectoryBatch(get_scenario(scenario), QuadrotorParams(), 5, DEFAULT_REWARD)
+    fast = TrajectoryBatch(get_scenario(scenario), 5, DEFAULT_REWARD)
+    slow = TrajectoryBatch(get_scenario(scenario), 5, DEFAULT_REWARD)
     assert fast._fixed_start is not None
     slow._fixed_start = None
     rows = np.array([0, 2, 3])
@@ -133,7 +173,7 @@ def test_trajectory_fixed_start_sets_what_the_per_copy_draws_set(scenario):
         assert getattr(fast, name).tobytes() == getattr(slow, name).tobytes(), name
     if fast.disturbance is not None:
         assert fast.disturbance.params.tobytes() == slow.disturbance.params.tobytes()
-    assert TrajectoryBatch(get_scenario("randomized"), QuadrotorParams(), 2, DEFAULT_REWARD)._fixed_start is None
+    assert TrajectoryBatch(get_scenario("randomized"), 2, DEFAULT_REWARD)._fixed_start is None
 
 
 @pytest.mark.parametrize("env_id", ["uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0"])

@@ -196,8 +196,8 @@ def test_step_disturbance_adds_the_stated_step_at_40_percent(env_id):
 
 
 SINUSOIDAL = {
-    "uavgym/QuadrotorAttitude-v0": lambda b, t: b.disturbance_at(t),
-    "uavgym/QuadrotorTrajectory-v0": lambda b, t: b.disturbance_at(t),
+    "uavgym/QuadrotorAttitude-v0": lambda b, t: b.disturbance.value(t),
+    "uavgym/QuadrotorTrajectory-v0": lambda b, t: b.disturbance.value(t),
     "uavgym/SlungLoad-v0": lambda b, t: b.disturbance(t),
     "uavgym/FixedWingAttitude-v0": lambda b, t: b.disturbance_d2(t),
 }

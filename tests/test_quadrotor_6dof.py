@@ -215,10 +215,10 @@ def test_randomized_draws_differ_by_seed_and_stay_in_range():
 def test_batch_copies_match_the_single_env():
     # copy i of a batch seeded like a single env draws the same episode
     sc = SCENARIOS["randomized"]
-    batch = TrajectoryBatch(sc, P, 3, TrackingReward())
+    batch = TrajectoryBatch(sc, 3, TrackingReward())
     rngs = [np.random.default_rng(s) for s in (10, 11, 12)]
     batch.reset(rngs, [0, 1, 2])
-    single = TrajectoryBatch(sc, P, 1, TrackingReward())
+    single = TrajectoryBatch(sc, 1, TrackingReward())
     single.reset([np.random.default_rng(11)], [0])
     np.testing.assert_array_equal(batch.x[1], single.x[0])
     command = np.full((3, 4), 6.0)

@@ -1,6 +1,6 @@
 """Native vector envs (uavgym.vector): registration, copy-by-copy equality with the single env, gymnasium's
 autoreset conventions (checked against gymnasium's own SyncVectorEnv), the residual vector env, the SB3
-adapter, and the compiled kernels against their numpy twins."""
+adapter, and the compiled step against the numpy model and against its own Python source."""
 
 import dataclasses
 
@@ -15,7 +15,10 @@ from uavgym.plants import quadrotor_attitude as plant
 from uavgym.rewards import TrackingReward
 from uavgym.rollout import rollout
 from uavgym.scenarios.quadrotor_attitude import SCENARIOS, get_scenario
-from uavgym.vector import QuadrotorAttitudeVectorEnv, ResidualVectorEnv
+from uavgym.envs.quadrotor_attitude import QuadrotorAttitudeEnv
+from uavgym.vector import ResidualVectorEnv, vector_env_class
+
+QuadrotorAttitudeVectorEnv = vector_env_class(QuadrotorAttitudeEnv)
 
 ENV_ID = "uavgym/QuadrotorAttitude-v0"
 RESIDUAL_ID = "uavgym/QuadrotorAttitude-Residual-v0"
@@ -348,9 +351,43 @@ def _run(scenario, use_kernel, reward=None, steps=200, seed=3):
 
 
 @needs_kernels
+@pytest.mark.parametrize("perturbation", [None, "step-disturbance", "fast-disturbance"])
+def test_step_kernel_matches_the_numpy_model(perturbation):
+    """One period of the compiled step against the documented model (plants.quadrotor_attitude, numpy) under
+    the integrator, the saturation and the envelope, from random states and commands."""
+    from uavgym.effects.saturation import saturate, saturated
+    from uavgym.envs.quadrotor_attitude import AttitudeBatch
+    from uavgym.integrators import integrate_zoh
+    from uavgym.perturbations import perturb
+
+    scenario = get_scenario("randomized") if perturbation is None else perturb(get_scenario("randomized"), perturbation)
+    n = 400
+    batch = AttitudeBatch(scenario, n, TrackingReward())
+    batch.reset([np.random.default_rng(i) for i in range(n)], range(n))
+    rng = np.random.default_rng(1)
+    batch.x = np.concatenate([rng.uniform(-1.3, 1.3, (n, 3)), rng.uniform(-35, 35, (n, 3))], axis=1)
+    batch.step_count[:] = rng.integers(0, 1500, n)
+    batch.t = batch.step_count * batch.dt
+    command = rng.uniform(-1.2, 1.2, (n, 3))
+    x0, t0, J = batch.x.copy(), batch.t.copy(), batch.J.copy()
+    limit = scenario.plant.torque_limit
+    applied = saturate(command, limit)
+    expected = integrate_zoh(lambda x, tau: plant.derivatives(x, applied, batch.disturbance.value(t0 + tau), J), x0,
+                             batch.dt, batch.substeps)
+    tilt = (np.abs(expected[:, :2]) > plant.MAX_TILT).any(axis=1)
+    fast = (np.abs(expected[:, 3:]) > plant.MAX_RATE).any(axis=1)
+    _, code, _, info = batch.step(command)
+    np.testing.assert_allclose(batch.x, expected, rtol=1e-12, atol=1e-12)
+    assert code.tolist() == np.where(tilt, 2, np.where(fast, 3, 0)).tolist()
+    assert info["saturated"].tolist() == saturated(command, limit).tolist()
+    np.testing.assert_allclose(info["disturbance"], batch.disturbance.value(batch.t), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(batch.current_observation(), batch.observation(batch.measurement()), rtol=1e-6)
+
+
+@needs_kernels
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
 @pytest.mark.parametrize("shape", ["rational", "exponential"])
-def test_step_kernel_matches_the_numpy_step(scenario, shape):
+def test_compiled_step_matches_its_python_source(scenario, shape):
     reward = TrackingReward(error_shape=shape)
     compiled, numpy_path = _run(scenario, True, reward), _run(scenario, False, reward)
     assert len(compiled) == len(numpy_path)
@@ -365,7 +402,7 @@ def test_step_kernel_matches_the_numpy_step(scenario, shape):
 
 
 @needs_kernels
-def test_step_kernel_matches_the_numpy_step_when_the_state_diverges():
+def test_compiled_step_matches_its_python_source_when_the_state_diverges():
     params = plant.AttitudeParams(torque_limit=1e300)
     for use_kernel in (True, False):
         env = gym.make(ENV_ID, scenario="nominal", params=params).unwrapped
@@ -383,7 +420,7 @@ def test_reference_table_is_the_reference_evaluated_step_by_step():
     from uavgym.envs.quadrotor_attitude import AttitudeBatch
 
     for scenario in SCENARIOS.values():
-        batch = AttitudeBatch(scenario, plant.AttitudeParams(), 1, TrackingReward())
+        batch = AttitudeBatch(scenario, 1, TrackingReward())
         steps = np.arange(scenario.num_steps + 1)
         direct = np.stack([scenario.reference(np.array([k * scenario.control_period]))[0] for k in steps])
         assert batch._reference_table.tobytes() == direct.tobytes(), scenario.name
@@ -393,8 +430,8 @@ def test_reference_table_is_the_reference_evaluated_step_by_step():
 def test_fixed_start_shortcut_sets_what_the_per_copy_draws_set(scenario):
     from uavgym.envs.quadrotor_attitude import AttitudeBatch
 
-    fast = AttitudeBatch(get_scenario(scenario), plant.AttitudeParams(), 5, TrackingReward())
-    slow = AttitudeBatch(get_scenario(scenario), plant.AttitudeParams(), 5, TrackingReward())
+    fast = AttitudeBatch(get_scenario(scenario), 5, TrackingReward())
+    slow = AttitudeBatch(get_scenario(scenario), 5, TrackingReward())
     assert fast._fixed_start is not None
     slow._fixed_start = None  # the per-copy loop
     rows = np.array([0, 2, 3])
@@ -407,7 +444,7 @@ def test_fixed_start_shortcut_sets_what_the_per_copy_draws_set(scenario):
         assert getattr(fast, name).tobytes() == getattr(slow, name).tobytes(), name
     if fast.disturbance is not None:
         assert fast.disturbance.params.tobytes() == slow.disturbance.params.tobytes()
-    assert AttitudeBatch(get_scenario("randomized"), plant.AttitudeParams(), 2, TrackingReward())._fixed_start is None
+    assert AttitudeBatch(get_scenario("randomized"), 2, TrackingReward())._fixed_start is None
 
 
 # ---------------------------------------------------------------- other plants inherit the pattern

@@ -37,7 +37,7 @@ def _register(id: str, **kwargs) -> None:
 _register(
     "uavgym/QuadrotorAttitude-v0",
     entry_point="uavgym.envs.quadrotor_attitude:QuadrotorAttitudeEnv",
-    vector_entry_point="uavgym.vector.quadrotor_attitude:QuadrotorAttitudeVectorEnv",
+    vector_entry_point="uavgym.vector.plant:uavgym.envs.quadrotor_attitude.QuadrotorAttitudeEnv",
 )
 
 _register(
@@ -53,7 +53,7 @@ _register(
 _register(
     "uavgym/QuadrotorTrajectory-v0",
     entry_point="uavgym.envs.quadrotor_6dof:QuadrotorTrajectoryEnv",
-    vector_entry_point="uavgym.vector.quadrotor_6dof:QuadrotorTrajectoryVectorEnv",
+    vector_entry_point="uavgym.vector.plant:uavgym.envs.quadrotor_6dof.QuadrotorTrajectoryEnv",
 )
 
 _register(
@@ -71,7 +71,7 @@ _register(
 _register(
     "uavgym/QuadrotorDelay-v0",
     entry_point="uavgym.envs.quadrotor_delay:QuadrotorDelayEnv",
-    vector_entry_point="uavgym.vector.quadrotor_delay:QuadrotorDelayVectorEnv",
+    vector_entry_point="uavgym.vector.plant:uavgym.envs.quadrotor_delay.QuadrotorDelayEnv",
 )
 
 _register(
@@ -89,7 +89,7 @@ _register(
 _register(
     "uavgym/SlungLoad-v0",
     entry_point="uavgym.envs.slung_load:SlungLoadEnv",
-    vector_entry_point="uavgym.vector.slung_load:SlungLoadVectorEnv",
+    vector_entry_point="uavgym.vector.plant:uavgym.envs.slung_load.SlungLoadEnv",
 )
 
 _register(

@@ -7,6 +7,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from uavgym.effects.protocol import Effect
 from uavgym.validation import require_nonnegative, require_positive, require_scale_range
 
 
@@ -20,6 +21,17 @@ def draw_amplitudes(amplitude: Sequence[float], scale: tuple[float, float], rng:
     if random_sign:
         a = a * rng.choice([-1.0, 1.0], size=a.shape[0])
     return a
+
+
+def _fixed_sample(spec: Any) -> np.ndarray | None:
+    """``spec.sample(rng)`` if it draws no random number (what every copy's reset gives), else None.
+
+    Found by sampling from a generator and checking that its state did not move, so a spec that starts to draw
+    numbers is never taken for a fixed one."""
+    rng = np.random.default_rng(0)
+    before = rng.bit_generator.state
+    value = spec.sample(rng)
+    return value if rng.bit_generator.state == before else None
 
 
 class PerCopyParams:
@@ -36,11 +48,33 @@ class PerCopyParams:
         self.spec = spec
         nominal = np.asarray(nominal, dtype=float)
         self.params = np.tile(nominal, (num_envs,) + (1,) * nominal.ndim)
+        self._fixed = _fixed_sample(spec)
 
     def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Redraw the parameters of the copies ``rows``, copy ``rows[j]`` from ``rngs[j]``."""
+        """Redraw the parameters of the copies ``rows``, copy ``rows[j]`` from ``rngs[j]`` (a spec that draws
+        nothing sets every row to its one sample, without a loop)."""
+        if self._fixed is not None:
+            self.params[np.asarray(rows, dtype=int)] = self._fixed
+            return
         for rng, row in zip(rngs, rows):
             self.params[row] = self.spec.sample(rng)
+
+    def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """The effect (N, m) at the copies' times ``t`` (N,) (:class:`uavgym.effects.protocol.Effect`; of copies
+        ``rows`` only, if given)."""
+        raise NotImplementedError
+
+    def rows_params(self, rows: np.ndarray | None) -> np.ndarray:
+        """The parameters of copies ``rows`` (all when None)."""
+        return self.params if rows is None else self.params[rows]
+
+    def advance(self) -> None:
+        """Nothing: a function of time has no state to move on."""
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`value`, the call shape the fixed-wing env and the gust and fault states still use (they move to
+        :meth:`value` when they are ported to :class:`uavgym.envs.batch.PlantBatch`)."""
+        return self.value(t)
 
 
 @dataclass(frozen=True)
@@ -95,9 +129,10 @@ class SinusoidalDisturbanceState(PerCopyParams):
     def __init__(self, spec: SinusoidalDisturbance, num_envs: int) -> None:
         super().__init__(spec, np.zeros((3, spec.channels)), num_envs)
 
-    def __call__(self, t: np.ndarray) -> np.ndarray:
-        """d(t) of shape (N, m) for the copies' times ``t`` of shape (N,)."""
-        a, w, ph = self.params[:, 0], self.params[:, 1], self.params[:, 2]
+    def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """d(t) of shape (N, m) for the copies' times ``t`` of shape (N,) (of copies ``rows`` only, if given)."""
+        p = self.rows_params(rows)
+        a, w, ph = p[:, 0], p[:, 1], p[:, 2]
         return a * np.sin(w * t[:, None] + ph)
 
 
@@ -183,9 +218,9 @@ class PowerSinusoidSumState(PerCopyParams):
         nominal[0], nominal[1] = spec.nominal_gain(), 1.0
         super().__init__(spec, nominal, num_envs)
 
-    def __call__(self, t: np.ndarray) -> np.ndarray:
-        """d(t) of shape (N, channels) for the copies' times ``t`` of shape (N,)."""
-        return self.spec.evaluate(t, self.params)
+    def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """d(t) of shape (N, channels) for the copies' times ``t`` of shape (N,) (of ``rows`` only, if given)."""
+        return self.spec.evaluate(t, self.rows_params(rows))
 
 
 @dataclass(frozen=True)
@@ -223,9 +258,9 @@ class StepDisturbanceState(PerCopyParams):
         super().__init__(spec, np.asarray(spec.amplitude, dtype=float), num_envs)
         self.time = np.broadcast_to(np.asarray(spec.time, dtype=float), (spec.channels,))
 
-    def __call__(self, t: np.ndarray) -> np.ndarray:
-        """d(t) of shape (N, m) for times ``t`` of shape (N,)."""
-        return np.where(t[:, None] >= self.time[None, :] - 1e-12, self.params, 0.0)
+    def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """d(t) of shape (N, m) for times ``t`` of shape (N,) (of copies ``rows`` only, if given)."""
+        return np.where(t[:, None] >= self.time[None, :] - 1e-12, self.rows_params(rows), 0.0)
 
 
 @dataclass(frozen=True)
@@ -303,12 +338,14 @@ class FilteredWhiteNoiseState:
             self.index[row] = 0
             self.state[row] = 0.0
 
-    def value(self, t: np.ndarray) -> np.ndarray:
-        """The gust (N, m) held over the period that starts at times ``t`` (N,) (zero outside the window)."""
+    def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """The gust (N, m) held over the period that starts at times ``t`` (N,) (zero outside the window; of
+        copies ``rows`` only, if given)."""
         on = t >= self.spec.t_on - 1e-12
         if self.spec.t_off is not None:
             on &= t < self.spec.t_off - 1e-12
-        return np.where(on[:, None], self.sigma * self.state, 0.0)
+        gust = self.sigma * self.state
+        return np.where(on[:, None], gust if rows is None else gust[rows], 0.0)
 
     def advance(self) -> None:
         """Move every filter one control period on (call once per step, after :meth:`value`)."""
@@ -321,13 +358,14 @@ class FilteredWhiteNoiseState:
 
 
 class SummedDisturbanceState:
-    """The sum d(t) = sum_k d_k(t) of disturbance states on the same channels (a scenario's disturbance plus
-    a held-out step, say). ``reset`` resets the parts in order, so each part draws what it draws alone.
+    """The sum d(t) = sum_k d_k(t) of effects on the same channels (a scenario's disturbance plus a held-out
+    step, say); itself an :class:`~uavgym.effects.protocol.Effect`. ``reset`` resets the parts in order, so
+    each part draws what it draws alone.
 
-    :param parts: the states, each with ``reset(rngs, rows)`` and ``__call__(t) -> (N, m)``
+    :param parts: the effects, each with ``reset(rngs, rows)``, ``value(t) -> (N, m)`` and ``advance()``
     """
 
-    def __init__(self, parts: Sequence[Any]) -> None:
+    def __init__(self, parts: Sequence[Effect]) -> None:
         self.parts = list(parts)
 
     def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
@@ -335,15 +373,20 @@ class SummedDisturbanceState:
         for part in self.parts:
             part.reset(rngs, rows)
 
-    def __call__(self, t: np.ndarray) -> np.ndarray:
-        """d(t) of shape (N, m) for the copies' times ``t`` of shape (N,)."""
-        total = self.parts[0](t)
+    def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """d(t) of shape (N, m) for the copies' times ``t`` of shape (N,) (of copies ``rows`` only, if given)."""
+        total = self.parts[0].value(t, rows)
         for part in self.parts[1:]:
-            total = total + part(t)
+            total = total + part.value(t, rows)
         return total
 
+    def advance(self) -> None:
+        """Every part one control period on."""
+        for part in self.parts:
+            part.advance()
 
-def with_step(state: Any, step: StepDisturbance | None, num_envs: int) -> Any:
+
+def with_step(state: Effect | None, step: StepDisturbance | None, num_envs: int) -> Effect | None:
     """``state`` with the step disturbance ``step`` added (a :class:`SummedDisturbanceState`), the step alone
     when ``state`` is None, or ``state`` itself when ``step`` is None."""
     if step is None:

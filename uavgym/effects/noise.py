@@ -36,6 +36,7 @@ class MeasurementNoiseState:
         self.rngs: list[np.random.Generator | None] = [None] * num_envs
         self.block = np.zeros((num_envs, self.BLOCK, self.sigma.shape[0]))
         self.start = np.zeros(num_envs, dtype=np.int64)  # step count of each copy's block's first sample
+        self.count = np.zeros(num_envs, dtype=np.int64)  # each copy's instant in its episode (value / advance)
         self._rows = np.arange(num_envs)
 
     def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
@@ -45,6 +46,18 @@ class MeasurementNoiseState:
             self.rngs[row] = child
             self.block[row] = child.standard_normal(self.block.shape[1:]) * self.sigma
             self.start[row] = 0
+            self.count[row] = 0
+
+    def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """The noise (N, n_y) of every copy (of ``rows`` only, if given) at its current instant
+        (:class:`uavgym.effects.protocol.Effect`; the instant is the number of :meth:`advance` calls since the
+        copy's reset, i.e. its step count)."""
+        noise = self.at(self.count)
+        return noise if rows is None else noise[rows]
+
+    def advance(self) -> None:
+        """Every copy one instant on."""
+        self.count += 1
 
     def at(self, step_count: np.ndarray) -> np.ndarray:
         """The noise (N, n_y) of every copy at instant ``step_count`` (N,) of its episode (counts only grow

@@ -1,14 +1,14 @@
 """What every uavgym env shares: a ``gymnasium.Env`` over its plant's batch of one copy.
 
-Each plant module has a batch class (N copies, batch-first; see
-:class:`uavgym.envs.quadrotor_attitude.AttitudeBatch` for the interface) and an env that is a
-:class:`BatchEnv` over that batch built for N = 1; :class:`uavgym.vector.base.PlantVectorEnv` is the same
-over N copies.
+Each plant module has a batch class (N copies, batch-first: a :class:`uavgym.envs.batch.PlantBatch`) and an
+env that is a :class:`BatchEnv` over that batch built for N = 1; :class:`uavgym.vector.base.PlantVectorEnv` is
+the same over N copies.
 """
 
 from __future__ import annotations
 
-from typing import Any, Collection, Mapping
+import dataclasses
+from typing import TYPE_CHECKING, Any, Collection, Mapping
 
 import gymnasium as gym
 import numpy as np
@@ -17,6 +17,9 @@ from uavgym.control import ControlSpec, Measurement
 from uavgym.render import Scene, draw
 from uavgym.rewards import TrackingReward
 from uavgym.validation import check_action
+
+if TYPE_CHECKING:
+    from uavgym.envs.batch import PlantBatch
 
 
 RENDER_MODES = ["rgb_array"]
@@ -49,6 +52,16 @@ def batch_row(batch_info: Mapping[str, np.ndarray], row: int = 0) -> dict[str, A
     return {k: (v[row].item() if v.ndim == 1 else v[row].copy()) for k, v in batch_info.items()}
 
 
+def with_plant(scenario: Any, params: Any, params_type: type) -> Any:
+    """``scenario`` with its plant parameters replaced by ``params`` (a ``params_type``), or ``scenario`` itself
+    when ``params`` is None: the env's ``params=`` argument, folded into the scenario the batch runs."""
+    if params is None:
+        return scenario
+    if not isinstance(params, params_type):
+        raise TypeError(f"params must be a {params_type.__name__}, got {type(params).__name__}")
+    return dataclasses.replace(scenario, plant=params)
+
+
 class KeptObservation:
     """Mixin for a batch whose ``step`` already builds the observation of the new state: it keeps that
     observation, keyed on the time array it belongs to, so that the env and the vector env do not build it
@@ -75,13 +88,14 @@ class KeptObservation:
 
 
 class BatchEnv(gym.Env):
-    """``reset``/``step`` of a single env over ``self.batch`` (one copy), set up by the plant's ``__init__``.
+    """``reset``/``step`` of a single env over ``self.batch`` (one copy of its :attr:`batch_type`).
 
-    A subclass sets ``self.scenario``, ``self.params``, the batch through :meth:`_use_batch` (which derives
-    both spaces from the batch's control spec) and the class attributes ``termination_reasons`` (code -> text for ``info["termination"]``) and ``default_reward``
-    (the reward weights when the user gives none; ``train.py`` overrides fields of it) and ``headline_metric``
-    (the key of ``episode_metrics`` that comparisons of learned and model-based control report first), and
-    implements :meth:`_scene` (what a frame shows). Actions are checked
+    A plant's env sets the class attributes :attr:`batch_type` (its :class:`~uavgym.envs.batch.PlantBatch`)
+    and :attr:`headline_metric` (the key of ``episode_metrics`` that comparisons of learned and model-based
+    control report first), implements :meth:`_scene` (what a frame shows) and ``episode_metrics``, and calls
+    ``BatchEnv.__init__`` with its scenario object (its own ``__init__`` resolves names and folds a ``params``
+    argument into the scenario, :func:`with_plant`). Both spaces derive from the batch's control spec; the
+    termination reasons and default reward are the batch type's. Actions are checked
     (:func:`uavgym.validation.check_action`) and mapped onto the physical input range by the control
     spec; a step that leaves the state non-finite returns the last finite observation.
 
@@ -89,16 +103,39 @@ class BatchEnv(gym.Env):
     envs); anything else raises a ValueError before the env changes. ``render_mode="rgb_array"`` makes
     :meth:`render` return the frame of :mod:`uavgym.render`; ``metadata["render_fps"]`` is the control rate,
     so a video plays in real time.
+
+    :param scenario: the plant's scenario object
+    :param reward: reward weights (:class:`TrackingReward`); the batch type's ``default_reward`` if None
+    :param render_mode: None or ``"rgb_array"``
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 100}
     reset_options: Collection[str] = ()
     """The keys ``reset(options=...)`` takes: none for a single env."""
+    batch_type: type[PlantBatch]
     termination_reasons: Mapping[int, str]
+    """Termination code -> the text of ``info["termination"]``."""
     default_reward: TrackingReward
+    """The reward weights when the user gives none (``train.py`` overrides fields of it)."""
     headline_metric: str
-    batch: Any
+    batch: PlantBatch
+    scenario: Any
+    params: Any
     measurement: Measurement | None = None
+
+    def __init__(self, scenario: Any, reward: TrackingReward | None = None, render_mode: str | None = None) -> None:
+        self._check_render_mode(render_mode)
+        self._use_batch(self.batch_type(scenario, 1, reward))
+        self.scenario = self.batch.scenario
+        self.params = self.batch.params
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A plant env's termination reasons and default reward are its batch type's."""
+        super().__init_subclass__(**kwargs)
+        batch_type = cls.__dict__.get("batch_type")
+        if batch_type is not None:
+            cls.termination_reasons = batch_type.termination_reasons
+            cls.default_reward = batch_type.default_reward
 
     def _check_render_mode(self, render_mode: str | None) -> None:
         """Keep ``render_mode`` (None or one of :data:`RENDER_MODES`), or a ValueError naming the modes."""
@@ -114,7 +151,7 @@ class BatchEnv(gym.Env):
         """
         raise NotImplementedError
 
-    def frames_of(self, batch: Any, last_input: np.ndarray) -> tuple[np.ndarray, ...]:
+    def frames_of(self, batch: PlantBatch, last_input: np.ndarray) -> tuple[np.ndarray, ...]:
         """The frames of every copy of ``batch`` (this env's batch, or a vector env's over the same scenario),
         each drawn as :meth:`render` draws the single env in that state.
 
@@ -134,24 +171,26 @@ class BatchEnv(gym.Env):
             raise RuntimeError("call reset() before render()")
         return self.frames_of(self.batch, self.measurement.last_input)[0]
 
-    @staticmethod
-    def _params(params: Any, params_type: type) -> Any:
-        """``params``, checked to be a ``params_type``, or ``params_type()`` (the paper's values) when None."""
-        if params is None:
-            return params_type()
-        if not isinstance(params, params_type):
-            raise TypeError(f"params must be a {params_type.__name__}, got {type(params).__name__}")
-        return params
-
     def _reward(self, reward: TrackingReward | None) -> TrackingReward:
-        """``reward``, checked, or the env's :attr:`default_reward` when None."""
+        """``reward``, checked, or the env's :attr:`default_reward` when None (for an env that builds its batch
+        itself: the fixed-wing env, until it is ported to :class:`~uavgym.envs.batch.PlantBatch`)."""
         if reward is None:
             return self.default_reward
         if not isinstance(reward, TrackingReward):
             raise TypeError(f"reward must be a TrackingReward, got {type(reward).__name__}")
         return reward
 
-    def _use_batch(self, batch: Any) -> None:
+    @staticmethod
+    def _params(params: Any, params_type: type) -> Any:
+        """``params``, checked to be a ``params_type``, or ``params_type()`` when None (the 6-DOF env's, until
+        it is ported)."""
+        if params is None:
+            return params_type()
+        if not isinstance(params, params_type):
+            raise TypeError(f"params must be a {params_type.__name__}, got {type(params).__name__}")
+        return params
+
+    def _use_batch(self, batch: PlantBatch) -> None:
         """Run on ``batch`` (one copy): the action space is ``[-1, 1]`` per input of its control spec, the
         observation space an unbounded float32 box of the spec's ``observation_size``."""
         self.batch = batch

@@ -6,14 +6,15 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from uavgym import kernels, metrics
-from uavgym.control import ControlSpec, Measurement
-from uavgym.envs.base import BatchEnv, KeptObservation
-from uavgym.effects.disturbances import PowerSinusoidSumState, with_step
-from uavgym.effects.noise import MeasurementNoiseState
-from uavgym.effects.saturation import saturate_about
+from uavgym import metrics
 from uavgym.angles import wrap_angle
-from uavgym.integrators import integrate_zoh, substeps_for
+from uavgym.control import ControlSpec, Measurement
+from uavgym.effects.disturbances import (
+    PowerSinusoidSumState, StepDisturbanceState, SummedDisturbanceState, with_step,
+)
+from uavgym.effects.noise import MeasurementNoiseState
+from uavgym.envs.base import BatchEnv, with_plant
+from uavgym.envs.batch import Period, PlantBatch
 from uavgym.plants import quadrotor_6dof as plant
 from uavgym.references import RampSinusoid
 from uavgym.render import Scene, euler_rotation
@@ -55,132 +56,65 @@ TERMINATION_REASONS = {
 }
 
 
-class TrajectoryBatch(KeptObservation):
+class TrajectoryBatch(PlantBatch):
     """N copies of the 6-DOF plant in one scenario, stepped together (the batch-first core of the env).
 
-    Holds the true state, the per-copy plant mass, inertia, reference and disturbance parameters, and the
-    time; turns rotor-thrust commands into the next state, the reward and the truth for metrics. Same
-    interface as :class:`uavgym.envs.quadrotor_attitude.AttitudeBatch`.
+    Holds the true state, the per-copy plant mass, inertia and reference parameters, and the scenario's
+    lumped disturbance (plus a held-out step) and measurement noise; its control period is
+    :func:`uavgym.kernels.quadrotor_6dof.step` (the thrusts are clipped about the middle of their range,
+    mapped onto U1..U4 by paper 003's rotor mapping and held over the period).
     """
 
-    def __init__(
-        self,
-        scenario: TrajectoryScenario,
-        params: plant.QuadrotorParams,
-        num_envs: int,
-        reward: TrackingReward,
-    ) -> None:
-        self.scenario = scenario
-        self.params = params
-        self.num_envs = num_envs
-        self.reward_weights = reward
-        self.substeps = substeps_for(scenario.control_period, scenario.physics_step)
-        self.dt = scenario.control_period
-        lo, hi = np.full(4, params.thrust_min), np.full(4, params.thrust_max)
-        self.thrust_center = 0.5 * (lo + hi)
-        self.thrust_half = 0.5 * (hi - lo)
-        self.spec = ControlSpec(
-            dt=self.dt,
-            input_low=lo,
-            input_high=hi,
-            model=params,
-            input_names=("F1", "F2", "F3", "F4"),
-            observe=self.observation,
-            observation_size=OBS_SIZE,
+    scenario_type = TrajectoryScenario
+    termination_reasons = TERMINATION_REASONS
+    default_reward = DEFAULT_REWARD
+    state_size = 12
+
+    def control_spec(self) -> ControlSpec:
+        p = self.scenario.plant
+        return ControlSpec(
+            dt=self.dt, input_low=np.full(4, p.thrust_min), input_high=np.full(4, p.thrust_max), model=p,
+            input_names=("F1", "F2", "F3", "F4"), observe=self.observation, observation_size=OBS_SIZE,
         )
-        self.x = np.zeros((num_envs, 12))
-        self.t = np.zeros(num_envs)
-        self.step_count = np.zeros(num_envs, dtype=np.int64)
-        self.last_input = np.zeros((num_envs, 4))
-        self.first = np.ones(num_envs, dtype=bool)
-        self.mass = np.full(num_envs, params.mass)
-        self.J = np.tile(params.J, (num_envs, 1))
-        self.reference_params = np.tile(scenario.reference.params(), (num_envs, 1, 1))
+
+    def setup(self) -> None:
+        sc, p, n = self.scenario, self.scenario.plant, self.num_envs
+        self.mass = np.full(n, p.mass)
+        self.J = np.tile(p.J, (n, 1))
+        self.reference_params = np.tile(sc.reference.params(), (n, 1, 1))
         self.disturbance = with_step(
-            PowerSinusoidSumState(scenario.disturbance, num_envs) if scenario.disturbance is not None else None,
-            scenario.step_disturbance, num_envs,
+            PowerSinusoidSumState(sc.disturbance, n) if sc.disturbance is not None else None, sc.step_disturbance, n,
         )
-        self.noise = (MeasurementNoiseState(scenario.measurement_noise, num_envs)
-                      if scenario.measurement_noise is not None else None)
-        self.keeps_observation = self.noise is None
-        # Performance internals (none changes a result):
-        # - a scenario that draws nothing at reset starts every copy from the same values (set without a loop);
-        # - the observation of the current measurement is kept once computed (by the step kernel).
-        self._fixed_start = _starts_fixed(scenario, params, self.disturbance)
+        self.noise = MeasurementNoiseState(sc.measurement_noise, n) if sc.measurement_noise is not None else None
+        # the kernel's view of the disturbance: the power-sinusoid sum's parameters and terms, the step's heights
+        parts = self.disturbance.parts if isinstance(self.disturbance, SummedDisturbanceState) else [self.disturbance]
+        self._sum = next((q for q in parts if isinstance(q, PowerSinusoidSumState)), None)
+        self._step = next((q for q in parts if isinstance(q, StepDisturbanceState)), None)
+        self._terms = _disturbance_terms(self._sum.spec if self._sum is not None else None)
+        self._no_disturbance = np.zeros((n, 3, 6))
+        # a scenario that draws nothing at reset starts every copy from the same values (set without a loop)
+        self._fixed_start = _starts_fixed(sc)
         self._obs_scale = np.repeat(
             [OBS_POSITION, OBS_VELOCITY, OBS_ANGLE, OBS_ANGLE, OBS_RATE, OBS_VELOCITY, OBS_ACCELERATION], [3, 3, 2, 1, 3, 3, 3]
         )
         self._fine_scale = np.asarray(EXPERT_ERROR)
-        self._no_disturbance = np.zeros((num_envs, 3, 6))
-        #: step with the compiled twin of :meth:`step` (:func:`uavgym.kernels.quadrotor_6dof.step`): same
-        #: arithmetic, one loop over the copies (its disturbance is D alone: no step). False: the numpy code
-        #: below (the specification).
-        self.use_kernel = kernels.enabled() and scenario.step_disturbance is None
 
-    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
-
-        Draw order per copy (fixed, so seeds reproduce): initial state, reference, mass and inertia
-        factors, disturbance, measurement noise.
-        """
+    def draw(self, rngs: Sequence[np.random.Generator], rows: np.ndarray) -> None:
+        """Per copy: initial state, reference, mass and inertia factors (the disturbance and noise draw after)."""
         if self._fixed_start is not None:
-            # the scenario draws nothing: every copy starts from the values the draws below give
-            rows = np.asarray(rows, dtype=int)
-            x0, ref0, m0, J0, d0 = self._fixed_start
-            self.x[rows], self.reference_params[rows], self.mass[rows], self.J[rows] = x0, ref0, m0, J0
-            if self.disturbance is not None:
-                self.disturbance.params[rows] = d0
-        else:
-            for rng, row in zip(rngs, rows):
-                self.x[row] = self.scenario.sample_initial_state(rng)
-                self.reference_params[row] = self.scenario.sample_reference(rng)
-                mass_factor, inertia_factor = self.scenario.sample_model_scale(rng)
-                self.mass[row] = self.params.mass * mass_factor
-                self.J[row] = self.params.J * inertia_factor
-            if self.disturbance is not None:
-                self.disturbance.reset(rngs, rows)
-        if self.noise is not None:
-            self.noise.reset(rngs, rows)
-        rows = np.asarray(rows, dtype=int)
-        self.t[rows] = 0.0
-        self.step_count[rows] = 0
-        self.last_input = self.last_input.copy()  # the last step's info holds the old array
-        self.last_input[rows] = 0.0
-        self.first[rows] = True
-        if self._obs_key is self.t and rows.size:  # refresh the kept observation of the reset copies only
-            self._obs_now = self._obs_now.copy()  # the last step returned the old array
-            sub = Measurement(
-                t=self.t[rows],
-                y=self.x[rows],
-                reference=RampSinusoid.evaluate(self.t[rows], self.reference_params[rows]),
-                last_input=self.last_input[rows],
-                first=self.first[rows],
-            )
-            self._obs_now[rows] = self.observation(sub)
+            self.x[rows], self.reference_params[rows], self.mass[rows], self.J[rows] = self._fixed_start
+            return
+        p = self.scenario.plant
+        for rng, row in zip(rngs, rows):
+            self.x[row] = self.scenario.sample_initial_state(rng)
+            self.reference_params[row] = self.scenario.sample_reference(rng)
+            mass_factor, inertia_factor = self.scenario.sample_model_scale(rng)
+            self.mass[row] = p.mass * mass_factor
+            self.J[row] = p.J * inertia_factor
 
-    def disturbance_at(self, t: np.ndarray) -> np.ndarray:
-        """True d1..d6 (N, 6) at times t (N,)."""
-        if self.disturbance is None:
-            return np.zeros((self.num_envs, 6))
-        return self.disturbance(t)
-
-    def reference_at(self, t: np.ndarray) -> np.ndarray:
-        """[x_d, y_d, z_d, psi_d] and their first two derivatives, (N, 3, 4)."""
-        return RampSinusoid.evaluate(t, self.reference_params)
-
-    def measurement(self) -> Measurement:
-        """What the vehicle measures now: the 12-entry state, exact or with the scenario's
-        ``measurement_noise`` (:class:`~uavgym.effects.noise.MeasurementNoiseState`, one sample per step)."""
-        y = self.x.copy()
-        if self.noise is not None:
-            y += self.noise.at(self.step_count)
-        return Measurement(
-            t=self.t.copy(),
-            y=y,
-            reference=self.reference_at(self.t),
-            last_input=self.last_input.copy(),
-            first=self.first.copy(),
-        )
+    def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
+        """[x_d, y_d, z_d, psi_d] and their first two derivatives (n, 3, 4) of copies ``rows``."""
+        return RampSinusoid.evaluate(self.t[rows], self.reference_params[rows])
 
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, 26) built from a measurement (see the env docstring)."""
@@ -197,7 +131,7 @@ class TrajectoryBatch(KeptObservation):
                 y[:, 9:12] / OBS_RATE,
                 ref[:, 1, 0:3] / OBS_VELOCITY,
                 ref[:, 2, 0:3] / OBS_ACCELERATION,
-                (m.last_input - self.thrust_center) / self.thrust_half,
+                (m.last_input - self.input_center) / self.input_half,
                 fine_error(np.concatenate([e_pos, e_yaw], axis=1), self._fine_scale),
             ],
             axis=1,
@@ -212,140 +146,39 @@ class TrajectoryBatch(KeptObservation):
 
     def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
-        if rows is not None:
-            return self._truth_rows(np.asarray(rows, dtype=int))
-        ref = self.reference_at(self.t)
+        r = slice(None) if rows is None else np.asarray(rows, dtype=int)
+        t, x, ref = self.t[r], self.x[r], self.reference()[r]
+        d = self.disturbance.value(t, rows) if self.disturbance is not None else np.zeros((x.shape[0], 6))
         return {
-            "time": self.t.copy(),
-            "position": self.x[:, 0:3].copy(),
-            "attitude": self.x[:, 3:6].copy(),
-            "velocity": self.x[:, 6:9].copy(),
-            "euler_rate": self.x[:, 9:12].copy(),
-            "reference": ref[:, 0].copy(),
-            "tracking_error": self.tracking_error(self.x, ref),
-            "disturbance": self.disturbance_at(self.t),
-        }
-
-    def _truth_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]:
-        """``truth()`` restricted to ``rows``, computed for those copies only (the same arithmetic)."""
-        t, x = self.t[rows], self.x[rows]
-        ref = RampSinusoid.evaluate(t, self.reference_params[rows])
-        if self.disturbance is None:
-            d = np.zeros((rows.size, 6))
-        elif type(self.disturbance) is PowerSinusoidSumState:  # its __call__ on the rows' parameters
-            d = self.disturbance.spec.evaluate(t, self.disturbance.params[rows])
-        else:
-            d = self.disturbance_at(self.t)[rows]
-        return {
-            "time": t,
-            "position": x[:, 0:3],
-            "attitude": x[:, 3:6],
-            "velocity": x[:, 6:9],
-            "euler_rate": x[:, 9:12],
-            "reference": ref[:, 0],
-            "tracking_error": self.tracking_error(x, ref),
+            "time": t.copy(), "position": x[:, 0:3].copy(), "attitude": x[:, 3:6].copy(), "velocity": x[:, 6:9].copy(),
+            "euler_rate": x[:, 9:12].copy(), "reference": ref[:, 0].copy(), "tracking_error": self.tracking_error(x, ref),
             "disturbance": d,
         }
 
-    def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """Apply rotor-thrust commands F1..F4 (N, 4) in N for one control period.
-
-        The thrusts are clipped to [thrust_min, thrust_max] with :func:`uavgym.effects.saturation.saturate_about`
-        about the middle of the range, mapped onto U1..U4 (paper 003's rotor mapping) and held over the
-        period.
-
-        :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
-            truncated (N,), and the truth after the step plus the applied/commanded thrusts, saturation
-            and the applied U1..U4.
-
-        The numpy code below is the specification. With :attr:`use_kernel` its compiled twin
-        :func:`uavgym.kernels.quadrotor_6dof.step` runs instead: a change here must be made there too
-        (``tests/test_kernels_other_plants.py`` compares the two).
-        """
-        if self.use_kernel:
-            return self._step_kernel(command)
-        p = self.params
-        applied, sat_mask = saturate_about(command, self.thrust_center, self.thrust_half)
-        body = plant.thrusts_to_inputs(applied, p.arm_length, p.drag_coefficient)
-        t0 = self.t.copy()
-        mass, J, g = self.mass, self.J, p.gravity
-
-        def f(x: np.ndarray, tau: float) -> np.ndarray:
-            return plant.derivatives(x, body, self.disturbance_at(t0 + tau), mass, J, g)
-
-        with np.errstate(all="ignore"):
-            x_new = integrate_zoh(f, self.x, self.dt, self.substeps)
-        self.step_count += 1
-        self.t = self.step_count * self.dt
-        self.x = x_new
-        self.last_input = applied
-        self.first[:] = False
-
-        code = np.zeros(self.num_envs, dtype=np.int64)
-        finite = np.all(np.isfinite(x_new), axis=1)
-        code[~finite] = 1
-        with np.errstate(all="ignore"):
-            tilt = np.any(np.abs(np.nan_to_num(x_new[:, 3:5], nan=np.inf)) > plant.MAX_TILT, axis=1)
-            fast = np.any(np.abs(np.nan_to_num(x_new[:, 9:12], nan=np.inf)) > plant.MAX_RATE, axis=1)
-            info = self.truth()
-            far = ~(np.linalg.norm(info["tracking_error"][:, :3], axis=1) <= plant.MAX_POSITION_ERROR)
-        code[finite & tilt] = 2
-        code[finite & ~tilt & fast] = 3
-        code[finite & ~tilt & ~fast & far] = 4
-        truncated = self.step_count >= self.scenario.num_steps
-
-        normalized = (applied - self.thrust_center) / self.thrust_half
-        reward = self.reward_weights(info["tracking_error"], (normalized * normalized).sum(axis=1) / 4.0, sat_mask, code)
-        info.update(applied_input=applied, commanded_input=command.copy(), saturated=sat_mask, body_input=body)
-        return reward, code, truncated, info
-
-    def _step_kernel(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """:meth:`step` through its compiled twin (and the observation of the new measurement with it)."""
+    def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
+        """One control period through :func:`uavgym.kernels.quadrotor_6dof.step` (saturation, rotor mapping,
+        RK4, envelope, truth, the applied U1..U4 as ``body_input``, and the observation of the new state)."""
         from uavgym.kernels import quadrotor_6dof as kernel
 
-        n, p, dist = self.num_envs, self.params, self.disturbance
-        command = np.ascontiguousarray(command, dtype=float)
-        if command.shape != (n, 4):
-            raise ValueError(f"command must have shape {(n, 4)}, got {command.shape}")
-        spec = dist.spec if dist is not None else None
-        terms = _disturbance_terms(spec)
-        t0 = self.t
-        self.step_count += 1
-        self.t = self.step_count * self.dt
+        n, p, dist, step = self.num_envs, self.scenario.plant, self._sum, self._step
         x_new, applied, body, err, d_now = (np.empty((n, k)) for k in (12, 4, 4, 4, 6))
         sat_mask, code = np.empty((n, 4), dtype=bool), np.empty(n, dtype=np.int64)
         ref, obs = np.empty((n, 3, 4)), np.empty((n, OBS_SIZE), dtype=np.float32)
-        kernel.step(
-            self.x, command, self.thrust_center, self.thrust_half, float(p.arm_length), float(p.drag_coefficient),
-            self.mass, self.J, float(p.gravity),
-            dist.params if dist is not None else self._no_disturbance, dist is not None, *terms,
-            t0, self.t, self.reference_params, self.dt, self.substeps,
-            plant.MAX_TILT, plant.MAX_RATE, plant.MAX_POSITION_ERROR,
-            self._obs_scale, self._fine_scale,
-            x_new, applied, sat_mask, body, code, ref, err, d_now, obs,
+        heights, times = (step.params, step.time) if step is not None else (err, self._fine_scale)  # not read then
+        self.run_kernel(
+            kernel.step,
+            (self.x, command, self.mass, self.J, dist.params if dist is not None else self._no_disturbance, heights,
+             t0, self.t, self.reference_params, x_new, applied, sat_mask, body, code, ref, err, d_now, obs),
+            (self.input_center, self.input_half, float(p.arm_length), float(p.drag_coefficient), float(p.gravity),
+             dist is not None, times, step is not None, *self._terms, self.dt, self.substeps,
+             plant.MAX_TILT, plant.MAX_RATE, plant.MAX_POSITION_ERROR, self._obs_scale, self._fine_scale),
         )
-        self.x = x_new
-        self.last_input = applied
-        self.first[:] = False
-        self._keep_observation(obs)
-        truncated = self.step_count >= self.scenario.num_steps
-        normalized = (applied - self.thrust_center) / self.thrust_half
-        reward = self.reward_weights(err, (normalized * normalized).sum(axis=1) / 4.0, sat_mask, code)
         info = {
-            "time": self.t.copy(),
-            "position": x_new[:, 0:3].copy(),
-            "attitude": x_new[:, 3:6].copy(),
-            "velocity": x_new[:, 6:9].copy(),
-            "euler_rate": x_new[:, 9:12].copy(),
-            "reference": ref[:, 0].copy(),
-            "tracking_error": err,
-            "disturbance": d_now,
-            "applied_input": applied,
-            "commanded_input": command.copy(),
-            "saturated": sat_mask,
-            "body_input": body,
+            "time": self.t.copy(), "position": x_new[:, 0:3].copy(), "attitude": x_new[:, 3:6].copy(),
+            "velocity": x_new[:, 6:9].copy(), "euler_rate": x_new[:, 9:12].copy(), "reference": ref[:, 0].copy(),
+            "tracking_error": err, "disturbance": d_now, "body_input": body,
         }
-        return reward, code, truncated, info
+        return Period(x_new, applied, sat_mask, code, info, obs)
 
 
 def _disturbance_terms(spec: Any) -> tuple:
@@ -359,24 +192,21 @@ def _disturbance_terms(spec: Any) -> tuple:
     )
 
 
-def _starts_fixed(scenario: TrajectoryScenario, params: plant.QuadrotorParams, disturbance: Any) -> tuple | None:
-    """``(x0, reference parameters, mass, J, disturbance parameters)`` of every copy's start if the scenario
-    draws no random number at reset (what ``TrajectoryBatch.reset`` would set), else None.
+def _starts_fixed(scenario: TrajectoryScenario) -> tuple | None:
+    """``(x0, reference parameters, mass, J)`` of every copy's start if the scenario draws no random number for
+    them at reset (what ``TrajectoryBatch.draw`` would set), else None.
 
-    Found by running the draws on a generator and checking that its state did not move, so a scenario or
-    effect that starts to draw numbers is never taken for a fixed one.
+    Found by running the draws on a generator and checking that its state did not move, so a scenario that
+    starts to draw numbers is never taken for a fixed one.
     """
-    if type(disturbance) not in (type(None), PowerSinusoidSumState):
-        return None
     rng = np.random.default_rng(0)
     before = rng.bit_generator.state
     x0 = scenario.sample_initial_state(rng)
     ref0 = scenario.sample_reference(rng)
     mass_factor, inertia_factor = scenario.sample_model_scale(rng)
-    d0 = disturbance.spec.sample(rng) if disturbance is not None else None
     if rng.bit_generator.state != before:
         return None
-    return x0, ref0, params.mass * mass_factor, params.J * inertia_factor, d0
+    return x0, ref0, scenario.plant.mass * mass_factor, scenario.plant.J * inertia_factor
 
 
 class QuadrotorTrajectoryEnv(BatchEnv):
@@ -457,10 +287,9 @@ class QuadrotorTrajectoryEnv(BatchEnv):
     else raises a ValueError naming it, before the env changes).
     """
 
-    termination_reasons = TERMINATION_REASONS
+    batch_type = TrajectoryBatch
     headline_metric = "sdte_m"
     """The :meth:`episode_metrics` key the learned-vs-model-based comparison is about: steady-state SDTE of the position (paper 003's Table 1)."""
-    default_reward = DEFAULT_REWARD
 
     def __init__(
         self,
@@ -469,10 +298,7 @@ class QuadrotorTrajectoryEnv(BatchEnv):
         reward: TrackingReward | None = None,
         render_mode: str | None = None,
     ) -> None:
-        self._check_render_mode(render_mode)
-        self.scenario = get_scenario(scenario)
-        self.params = self._params(params, plant.QuadrotorParams)
-        self._use_batch(TrajectoryBatch(self.scenario, self.params, 1, self._reward(reward)))
+        super().__init__(with_plant(get_scenario(scenario), params, plant.QuadrotorParams), reward, render_mode)
 
     def _scene(self, truth: Mapping[str, Any], last_input: np.ndarray) -> Scene:
         """The vehicle at its position and attitude (z up); in orange the reference position and a level

@@ -6,13 +6,14 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from uavgym import kernels, metrics
+from uavgym import metrics
 from uavgym.control import ControlSpec, Measurement
-from uavgym.envs.base import BatchEnv, KeptObservation
-from uavgym.effects.disturbances import SinusoidalDisturbanceState, with_step
+from uavgym.effects.disturbances import (
+    SinusoidalDisturbanceState, StepDisturbanceState, SummedDisturbanceState, with_step,
+)
 from uavgym.effects.noise import MeasurementNoiseState
-from uavgym.effects.saturation import saturate, saturated
-from uavgym.integrators import integrate_zoh, substeps_for
+from uavgym.envs.base import BatchEnv, with_plant
+from uavgym.envs.batch import Period, PlantBatch
 from uavgym.plants import quadrotor_attitude as plant
 from uavgym.render import Scene, aerospace_rotation
 from uavgym.rewards import TrackingReward
@@ -47,146 +48,65 @@ TERMINATION_REASONS = {
 }
 
 
-class AttitudeBatch(KeptObservation):
+class AttitudeBatch(PlantBatch):
     """N copies of the attitude plant in one scenario, stepped together (the batch-first core of the env).
 
-    Holds the true state, the per-copy plant inertia and disturbance parameters, and the time; turns
-    physical torque commands into the next state, the reward and the truth for metrics.
+    Holds the true state, the per-copy plant inertia and the scenario's disturbance (sinusoids plus a held-out
+    step) and measurement noise; its control period is :func:`uavgym.kernels.quadrotor_attitude.step`.
     """
 
-    def __init__(
-        self,
-        scenario: AttitudeScenario,
-        params: plant.AttitudeParams,
-        num_envs: int,
-        reward: TrackingReward,
-    ) -> None:
-        self.scenario = scenario
-        self.params = params
-        self.num_envs = num_envs
-        self.reward_weights = reward
-        self.substeps = substeps_for(scenario.control_period, scenario.physics_step)
-        self.dt = scenario.control_period
+    scenario_type = AttitudeScenario
+    termination_reasons = TERMINATION_REASONS
+    default_reward = DEFAULT_REWARD
+    state_size = 6
+
+    def control_spec(self) -> ControlSpec:
+        params = self.scenario.plant
         limit = np.full(3, params.torque_limit)
-        self.spec = ControlSpec(
-            dt=self.dt,
-            input_low=-limit,
-            input_high=limit,
-            model=params,
-            input_names=("tau_x", "tau_y", "tau_z"),
-            observe=self.observation,
-            observation_size=OBS_SIZE,
+        return ControlSpec(
+            dt=self.dt, input_low=-limit, input_high=limit, model=params, input_names=("tau_x", "tau_y", "tau_z"),
+            observe=self.observation, observation_size=OBS_SIZE,
         )
-        self.x = np.zeros((num_envs, 6))
-        self.t = np.zeros(num_envs)
-        self.step_count = np.zeros(num_envs, dtype=np.int64)
-        self.last_input = np.zeros((num_envs, 3))
-        self.first = np.ones(num_envs, dtype=bool)
-        self.J = np.tile(params.J, (num_envs, 1))
+
+    def setup(self) -> None:
+        sc, n = self.scenario, self.num_envs
+        self.J = np.tile(sc.plant.J, (n, 1))
         self.disturbance = with_step(
-            SinusoidalDisturbanceState(scenario.disturbance, num_envs) if scenario.disturbance is not None else None,
-            scenario.step_disturbance, num_envs,
+            SinusoidalDisturbanceState(sc.disturbance, n) if sc.disturbance is not None else None, sc.step_disturbance, n,
         )
-        self.noise = (MeasurementNoiseState(scenario.measurement_noise, num_envs)
-                      if scenario.measurement_noise is not None else None)
-        self.keeps_observation = self.noise is None
-        # Performance internals (none changes a result):
-        # - the reference depends on the time alone and t = step_count * dt, so the reference of every step
-        #   of an episode is evaluated once, here, and looked up by step count (once per step);
-        # - the observation of the current measurement is kept once computed (by the step kernel).
+        self.noise = MeasurementNoiseState(sc.measurement_noise, n) if sc.measurement_noise is not None else None
+        # the kernel's view of the disturbance: sinusoid parameters (N, 3, 3) and step heights (N, 3) with times
+        parts = self.disturbance.parts if isinstance(self.disturbance, SummedDisturbanceState) else [self.disturbance]
+        self._sinusoid = next((p for p in parts if isinstance(p, SinusoidalDisturbanceState)), None)
+        self._step = next((p for p in parts if isinstance(p, StepDisturbanceState)), None)
+        if self._sinusoid is not None and self._sinusoid.spec.channels != 3:
+            raise ValueError(f"the attitude disturbance must have 3 channels (N m), got {self._sinusoid.spec.channels}")
+        # Performance internals (none changes a result): the reference depends on the time alone and
+        # t = step_count * dt, so an episode's references are evaluated once, here, and looked up by step count;
+        # a scenario that draws nothing at reset starts every copy from the same values, set without a loop.
         self._reference_table = (
-            self.scenario.reference(np.arange(scenario.num_steps + 1) * self.dt)
-            if scenario.num_steps < REFERENCE_TABLE_MAX_STEPS
-            else None
+            sc.reference(np.arange(sc.num_steps + 1) * self.dt) if sc.num_steps < REFERENCE_TABLE_MAX_STEPS else None
         )
-        self._reference_now: np.ndarray | None = None
-        self._reference_key: np.ndarray | None = None
-        self._obs_scale = np.repeat([OBS_ANGLE, OBS_RATE, OBS_ANGLE, OBS_RATE, OBS_ERROR, params.torque_limit], 3)
+        self._fixed_start = _starts_fixed(sc)
+        self._obs_scale = np.repeat([OBS_ANGLE, OBS_RATE, OBS_ANGLE, OBS_RATE, OBS_ERROR, sc.plant.torque_limit], 3)
         self._fine_scale = np.asarray(EXPERT_ERROR)
-        self._no_disturbance = np.zeros((num_envs, 3, 3))
-        self._fixed_start = _starts_fixed(scenario, params, self.disturbance)
-        #: step with the compiled twin of :meth:`step` (:func:`uavgym.kernels.quadrotor_attitude.step`):
-        #: same arithmetic, one loop over the copies. False: the numpy code below (the specification).
-        self.use_kernel = kernels.enabled() and _kernel_supports(self.disturbance)
-        #: threads the step kernel may use for large batches (results do not depend on it)
-        self.threads = 1
+        self._no_sinusoid = np.zeros((n, 3, 3))
 
-    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
-
-        Draw order per copy (fixed, so seeds reproduce): initial state, inertia factor, disturbance,
-        measurement noise.
-        """
-        rows = np.asarray(rows, dtype=int)
+    def draw(self, rngs: Sequence[np.random.Generator], rows: np.ndarray) -> None:
+        """Per copy: initial state, then the inertia factor (the disturbance and noise draw after these)."""
         if self._fixed_start is not None:
-            # the scenario draws nothing: every copy starts from the values the draws below give
-            x0, J0, d0 = self._fixed_start
-            self.x[rows], self.J[rows] = x0, J0
-            if self.disturbance is not None:
-                self.disturbance.params[rows] = d0
-        else:
-            for rng, row in zip(rngs, rows):
-                self.x[row] = self.scenario.sample_initial_state(rng)
-                self.J[row] = self.params.J * self.scenario.sample_inertia_scale(rng)
-            if self.disturbance is not None:
-                self.disturbance.reset(rngs, rows)
-        if self.noise is not None:
-            self.noise.reset(rngs, rows)
-        self.t[rows] = 0.0
-        self.step_count[rows] = 0
-        self.last_input = self.last_input.copy()  # the last step's info holds the old array
-        self.last_input[rows] = 0.0
-        self.first[rows] = True
-        # refresh the kept reference and observation of the reset copies only
-        if self._reference_key is self.t:
-            self._reference_now[rows] = self._reference_rows(rows)
-        if self._obs_key is self.t:
-            self._obs_now = self._obs_now.copy()  # the last step returned the old array
-            sub = Measurement(
-                t=self.t[rows],
-                y=self.x[rows],
-                reference=self._reference()[rows],
-                last_input=self.last_input[rows],
-                first=self.first[rows],
-            )
-            self._obs_now[rows] = self.observation(sub)
+            self.x[rows], self.J[rows] = self._fixed_start
+            return
+        for rng, row in zip(rngs, rows):
+            self.x[row] = self.scenario.sample_initial_state(rng)
+            self.J[row] = self.scenario.plant.J * self.scenario.sample_inertia_scale(rng)
 
-    def _reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
+    def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
+        """Theta_d and its first two derivatives (n, 3, 3), from the table when the episode fits it."""
         table, k = self._reference_table, self.step_count[rows]
         if table is not None and (k.size == 1 and k[0] < table.shape[0] or k.max(initial=0) < table.shape[0]):
             return table[k]
-        return self.reference_at(self.t[rows])
-
-    def _reference(self) -> np.ndarray:
-        """``reference_at(self.t)``, evaluated once per step (from the table when the episode fits it)."""
-        if self._reference_key is not self.t:
-            self._reference_now = self._reference_rows(slice(None))
-            self._reference_key = self.t
-        return self._reference_now
-
-    def disturbance_at(self, t: np.ndarray) -> np.ndarray:
-        """True d_tau (N, 3) at times t (N,)."""
-        if self.disturbance is None:
-            return np.zeros((self.num_envs, 3))
-        return self.disturbance(t)
-
-    def reference_at(self, t: np.ndarray) -> np.ndarray:
-        """Theta_d and its first two derivatives, (N, 3, 3)."""
-        return self.scenario.reference(t)
-
-    def measurement(self) -> Measurement:
-        """What the vehicle measures now: attitude and rates, exact or with the scenario's
-        ``measurement_noise`` (:class:`~uavgym.effects.noise.MeasurementNoiseState`, one sample per step)."""
-        y = self.x.copy()
-        if self.noise is not None:
-            y += self.noise.at(self.step_count)
-        return Measurement(
-            t=self.t.copy(),
-            y=y,
-            reference=self._reference().copy(),
-            last_input=self.last_input.copy(),
-            first=self.first.copy(),
-        )
+        return self.scenario.reference(self.t[rows])
 
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, 21) built from a measurement (see the env docstring)."""
@@ -199,139 +119,39 @@ class AttitudeBatch(KeptObservation):
 
     def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
-        if rows is not None:
-            return self._truth_rows(np.asarray(rows, dtype=int))
-        ref = self._reference()
+        r = slice(None) if rows is None else np.asarray(rows, dtype=int)
+        ref, x, t = self.reference()[r, 0], self.x[r], self.t[r]
+        d = self.disturbance.value(t, rows) if self.disturbance is not None else np.zeros((x.shape[0], 3))
         return {
-            "time": self.t.copy(),
-            "attitude": self.x[:, :3].copy(),
-            "rate": self.x[:, 3:].copy(),
-            "reference": ref[:, 0].copy(),
-            "tracking_error": self.x[:, :3] - ref[:, 0],
-            "disturbance": self.disturbance_at(self.t),
+            "time": t.copy(), "attitude": x[:, :3].copy(), "rate": x[:, 3:].copy(), "reference": ref.copy(),
+            "tracking_error": x[:, :3] - ref, "disturbance": d,
         }
 
-    def _truth_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]:
-        """``truth()`` restricted to ``rows``, computed for those copies only (the same arithmetic)."""
-        ref, x, t = self._reference()[rows, 0], self.x[rows], self.t[rows]
-        if self.disturbance is None:
-            d = np.zeros((rows.size, 3))
-        elif type(self.disturbance) is SinusoidalDisturbanceState:  # its __call__ on the rows' parameters
-            p = self.disturbance.params[rows]
-            d = p[:, 0] * np.sin(p[:, 1] * t[:, None] + p[:, 2])
-        else:
-            d = self.disturbance_at(self.t)[rows]
-        return {
-            "time": t,
-            "attitude": x[:, :3],
-            "rate": x[:, 3:],
-            "reference": ref,
-            "tracking_error": x[:, :3] - ref,
-            "disturbance": d,
-        }
-
-    def _integrate(self, applied: np.ndarray) -> np.ndarray:
-        """The states after one control period with the torques ``applied`` held (RK4 sub-steps)."""
-        t0 = self.t.copy()
-        J = self.J
-
-        def f(x: np.ndarray, tau: float) -> np.ndarray:
-            return plant.derivatives(x, applied, self.disturbance_at(t0 + tau), J)
-
-        with np.errstate(all="ignore"):
-            return integrate_zoh(f, self.x, self.dt, self.substeps)
-
-    def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """Apply torque commands (N, 3) in N m for one control period.
-
-        :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
-            truncated (N,), and the truth after the step plus the applied/commanded input and saturation.
-
-        The numpy code below is the specification. With :attr:`use_kernel` its compiled twin
-        :func:`uavgym.kernels.quadrotor_attitude.step` runs instead: a change here must be made there too
-        (``tests/test_vector_env.py`` compares the two).
-        """
-        if self.use_kernel:
-            return self._step_kernel(command)
-        limit = self.params.torque_limit
-        applied = saturate(command, limit)
-        sat_mask = saturated(command, limit)
-        x_new = self._integrate(applied)
-        self.step_count += 1
-        self.t = self.step_count * self.dt
-        self.x = x_new
-        self.last_input = applied
-        self.first[:] = False
-
-        # termination code: 1 non-finite, else 2 beyond the tilt bound, else 3 beyond the rate bound
-        finite = np.isfinite(x_new).all(axis=1)
-        size = np.abs(x_new)
-        tilt = (size[:, :2] > plant.MAX_TILT).any(axis=1)
-        fast = (size[:, 3:] > plant.MAX_RATE).any(axis=1)
-        code = np.where(finite, np.where(tilt, 2, np.where(fast, 3, 0)), 1)
-        truncated = self.step_count >= self.scenario.num_steps
-
-        info = self.truth()
-        reward = self.reward_weights(info["tracking_error"], _mean_over_channels((applied / limit) ** 2), sat_mask, code)
-        info.update(applied_input=applied, commanded_input=command.copy(), saturated=sat_mask)
-        return reward, code, truncated, info
-
-    def _step_kernel(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """:meth:`step` through its compiled twin (and the observation of the new measurement with it)."""
-        kernel = _kernel_module()
-        n, dist = self.num_envs, self.disturbance
-        command = np.ascontiguousarray(command, dtype=float)
-        if command.shape != (n, 3):
-            raise ValueError(f"command must have shape {(n, 3)}, got {command.shape}")
-        t0 = self.t
-        self.step_count += 1
-        self.t = self.step_count * self.dt
-        ref = self._reference()
+    def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
+        """One control period through :func:`uavgym.kernels.quadrotor_attitude.step` (saturation, RK4,
+        envelope, truth and the observation of the new state)."""
+        n, sin, step = self.num_envs, self._sinusoid, self._step
+        t, ref = self.t, self.reference()
         x_new, applied, err, d_now = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
         sat_mask, code = np.empty((n, 3), dtype=bool), np.empty(n, dtype=np.int64)
         obs = np.empty((n, OBS_SIZE), dtype=np.float32)
-        x, J, t, params = self.x, self.J, self.t, dist.params if dist is not None else self._no_disturbance
-        constants = (
-            self.dt, self.substeps, float(self.params.torque_limit), plant.MAX_TILT, plant.MAX_RATE,
-            self._obs_scale, self._fine_scale,
+        dist = sin.params if sin is not None else self._no_sinusoid  # not read without a sinusoid
+        heights, times = (step.params, step.time) if step is not None else (applied, self._fine_scale)  # nor these
+        self.run_kernel(
+            _kernel_module().step,
+            (self.x, command, self.J, dist, heights, t0, t, ref, x_new, applied, sat_mask, code, err, d_now, obs),
+            (sin is not None, times, step is not None, self.dt, self.substeps, float(self.scenario.plant.torque_limit),
+             plant.MAX_TILT, plant.MAX_RATE, self._obs_scale, self._fine_scale),
         )
-
-        def run(r: slice) -> None:
-            kernel.step(
-                x[r], command[r], J[r], params[r], dist is not None, t0[r], t[r], ref[r], *constants,
-                x_new[r], applied[r], sat_mask[r], code[r], err[r], d_now[r], obs[r],
-            )
-
-        if self.threads > 1:
-            kernels.for_row_chunks(run, n, self.threads)
-        else:
-            kernel.step(
-                x, command, J, params, dist is not None, t0, t, ref, *constants,
-                x_new, applied, sat_mask, code, err, d_now, obs,
-            )
-        self.x = x_new
-        self.last_input = applied
-        self.first[:] = False
-        self._keep_observation(obs)
-        truncated = self.step_count >= self.scenario.num_steps
-        n_applied = applied / float(self.params.torque_limit)
-        reward = self.reward_weights(err, _mean_over_channels(n_applied * n_applied), sat_mask, code)
         info = {
-            "time": self.t.copy(),
-            "attitude": x_new[:, :3].copy(),
-            "rate": x_new[:, 3:].copy(),
-            "reference": ref[:, 0].copy(),
-            "tracking_error": err,
-            "disturbance": d_now,
-            "applied_input": applied,
-            "commanded_input": command.copy(),
-            "saturated": sat_mask,
+            "time": t.copy(), "attitude": x_new[:, :3].copy(), "rate": x_new[:, 3:].copy(),
+            "reference": ref[:, 0].copy(), "tracking_error": err, "disturbance": d_now,
         }
-        return reward, code, truncated, info
+        return Period(x_new, applied, sat_mask, code, info, obs)
 
 
 def _kernel_module():
-    """:mod:`uavgym.kernels.quadrotor_attitude` (imported, with numba, on the first compiled step)."""
+    """:mod:`uavgym.kernels.quadrotor_attitude` (imported, and compiled, on the first step)."""
     global _KERNEL
     if _KERNEL is None:
         from uavgym.kernels import quadrotor_attitude
@@ -343,33 +163,18 @@ def _kernel_module():
 _KERNEL = None
 
 
-def _starts_fixed(scenario: AttitudeScenario, params: plant.AttitudeParams, disturbance: Any) -> tuple | None:
-    """``(x0, J, disturbance parameters)`` of every copy's start if the scenario draws no random number at
-    reset (what ``AttitudeBatch.reset`` would set), else None.
+def _starts_fixed(scenario: AttitudeScenario) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(x0, J)`` of every copy's start if the scenario draws no random number for them at reset (what
+    ``AttitudeBatch.draw`` would set), else None.
 
-    Found by running the draws on a generator and checking that its state did not move, so a scenario or
-    effect that starts to draw numbers is never taken for a fixed one.
+    Found by running the draws on a generator and checking that its state did not move, so a scenario that
+    starts to draw numbers is never taken for a fixed one.
     """
-    if type(disturbance) not in (type(None), SinusoidalDisturbanceState):
-        return None
     rng = np.random.default_rng(0)
     before = rng.bit_generator.state
     x0 = scenario.sample_initial_state(rng)
-    J0 = params.J * scenario.sample_inertia_scale(rng)
-    d0 = disturbance.spec.sample(rng) if disturbance is not None else None
-    return (x0, J0, d0) if rng.bit_generator.state == before else None
-
-
-def _kernel_supports(disturbance: Any) -> bool:
-    """Whether the step kernel computes exactly what :meth:`AttitudeBatch.step` does for this disturbance."""
-    return (disturbance is None or type(disturbance) is SinusoidalDisturbanceState) and (
-        disturbance is None or disturbance.spec.channels == 3
-    )
-
-
-def _mean_over_channels(a: np.ndarray) -> np.ndarray:
-    """``np.mean(a, axis=1)`` (the same sum and division, without np.mean's Python-level overhead)."""
-    return a.sum(axis=1) / a.shape[1]
+    J0 = scenario.plant.J * scenario.sample_inertia_scale(rng)
+    return (x0, J0) if rng.bit_generator.state == before else None
 
 
 class QuadrotorAttitudeEnv(BatchEnv):
@@ -447,8 +252,7 @@ class QuadrotorAttitudeEnv(BatchEnv):
     else raises a ValueError naming it, before the env changes).
     """
 
-    default_reward = DEFAULT_REWARD
-    termination_reasons = TERMINATION_REASONS
+    batch_type = AttitudeBatch
     headline_metric = "ss_rms_rad"
     """The :meth:`episode_metrics` key the learned-vs-model-based comparison is about: steady-state RMS attitude error (paper 000's comparison)."""
 
@@ -459,10 +263,7 @@ class QuadrotorAttitudeEnv(BatchEnv):
         reward: TrackingReward | None = None,
         render_mode: str | None = None,
     ) -> None:
-        self._check_render_mode(render_mode)
-        self.scenario = get_scenario(scenario)
-        self.params = self._params(params, plant.AttitudeParams)
-        self._use_batch(AttitudeBatch(self.scenario, self.params, 1, self._reward(reward)))
+        super().__init__(with_plant(get_scenario(scenario), params, plant.AttitudeParams), reward, render_mode)
 
     def _scene(self, truth: Mapping[str, Any], last_input: np.ndarray) -> Scene:
         """The vehicle at its attitude, the reference attitude in orange, the error per axis (rad)."""

@@ -154,7 +154,7 @@ class DelayBatch(KeptObservation):
         if self.gust is not None:
             w = w + self.gust.value(self.t)
         if self.load is not None:
-            w = w + self.load(self.t)
+            w = w + self.load.value(self.t)
         return w
 
     def reference_at(self, t: np.ndarray) -> np.ndarray:

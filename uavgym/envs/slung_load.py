@@ -135,7 +135,7 @@ class SlungLoadBatch:
         """True d (N, 3), N, held over the period that starts now."""
         if self.disturbance is None:
             return np.zeros((self.num_envs, 3))
-        return self.disturbance(self.t)
+        return self.disturbance.value(self.t)
 
     def measurement(self) -> Measurement:
         """What the vehicle measures now: the full state (position and velocity from the navigation filter,

@@ -7,9 +7,9 @@ against its numpy twin (to 1e-12; the kernels call the C library's ``tan`` where
 ``tan``, so the last bit can differ). A kernel treats each copy on its own, so copy ``i`` of a batch of N
 gets the same bits as a batch of one.
 
-Kernels are used when numba imports and the environment variable ``UAVGYM_NUMBA`` is not ``0``; otherwise
-every env runs its numpy path. numba is imported, and a kernel compiled (then cached on disk), only when a
-kernel is first needed, so ``import uavgym`` stays cheap.
+Kernels are compiled when numba imports and the environment variable ``UAVGYM_NUMBA`` is not ``0``;
+otherwise the same functions run as plain Python (:func:`njit`). numba is imported, and a kernel compiled
+(then cached on disk), only when a kernel module is first imported, so ``import uavgym`` stays cheap.
 """
 
 from __future__ import annotations
@@ -36,16 +36,24 @@ def enabled() -> bool:
 
 
 def njit(fn: Callable) -> Callable:
-    """``numba.njit`` with the settings every uavgym kernel uses.
+    """``numba.njit`` with the settings every uavgym kernel uses, or ``fn`` itself when kernels are off.
 
-    IEEE arithmetic (no ``fastmath``: no reassociation, no fused multiply-add), so a kernel reproduces its
-    numpy twin operation by operation; numpy's error model (a division by zero gives inf or nan, as in
-    numpy, instead of raising); ``cache=True`` so a process compiles it once per machine; ``nogil=True`` so
-    a caller may run copies on several threads.
+    IEEE arithmetic (no ``fastmath``: no reassociation, no fused multiply-add), so the compiled function does
+    its Python source's arithmetic operation by operation; numpy's error model (a division by zero gives inf
+    or nan, as in numpy, instead of raising); ``cache=True`` so a process compiles it once per machine;
+    ``nogil=True`` so a caller may run copies on several threads. With kernels off (:func:`enabled`) the
+    source runs as plain Python, the same arithmetic, slower; :func:`python_of` gives that source either way.
     """
+    if not enabled():
+        return fn
     import numba
 
     return numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")(fn)
+
+
+def python_of(kernel: Callable) -> Callable:
+    """The Python source of a kernel made by :func:`njit` (what runs with kernels off)."""
+    return getattr(kernel, "py_func", kernel)
 
 
 MIN_ROWS_PER_THREAD = 1024

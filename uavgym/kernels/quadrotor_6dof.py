@@ -1,12 +1,13 @@
-"""Kernels of the 6-DOF trajectory env: the whole batch step of :class:`~uavgym.envs.quadrotor_6dof.TrajectoryBatch`.
+"""The 6-DOF quadrotor's control period, written once (compiled with numba, or run as Python).
 
-Numpy twin (the specification; ``tests/test_kernels_other_plants.py`` compares the two to 1e-12):
-:func:`step` is :meth:`uavgym.envs.quadrotor_6dof.TrajectoryBatch.step` (thrust saturation, rotor mapping,
-RK4 over :func:`uavgym.plants.quadrotor_6dof.derivatives` with the lumped disturbance
-:class:`~uavgym.effects.disturbances.PowerSinusoidSum` evaluated at each stage's time, termination code,
-truth; the reward is computed after it, in numpy) plus :meth:`~uavgym.envs.quadrotor_6dof.TrajectoryBatch.observation` of the measurement after
-the step. It repeats its twin's arithmetic in the same order, one copy at a time (``sin^p`` is multiplied
-out, numpy calls ``pow``; the last bit may differ). Importing this module imports numba.
+:func:`step` is the whole period of :class:`~uavgym.envs.quadrotor_6dof.TrajectoryBatch`, copy by copy:
+thrust saturation about the middle of the range, paper 003's rotor mapping, RK4 over :func:`derivatives`
+with the lumped disturbance (:class:`~uavgym.effects.disturbances.PowerSinusoidSum`, plus a held-out step)
+evaluated at each stage's time, the termination code, the truth and the observation of the new
+measurement. Its equations are those of :mod:`uavgym.plants.quadrotor_6dof` (the documented model, numpy,
+batch-first), which ``tests/test_kernels_other_plants.py`` integrates with
+:func:`uavgym.integrators.integrate_zoh` to check this kernel (to 1e-12: ``sin^p`` is multiplied out here,
+numpy calls ``pow``).
 """
 
 from __future__ import annotations
@@ -16,30 +17,38 @@ import math
 import numpy as np
 
 from uavgym.kernels import njit
+from uavgym.kernels.scalar import clip
 
 
 @njit
-def disturbance(dist, i, t, amp, freq, phase, power, decay_amplitude, decay_time, out):
-    """d1..d6 of copy ``i`` at time ``t`` into ``out`` (6,): ``PowerSinusoidSum.evaluate``.
+def disturbance(dist, has_dist, step, step_time, has_step, i, t, amp, freq, phase, power, decay_amplitude,
+                decay_time, out):
+    """d1..d6 of copy ``i`` at time ``t`` into ``out`` (6,): ``PowerSinusoidSum.evaluate`` when ``has_dist``,
+    plus the step heights ``step[i]`` from ``step_time`` on when ``has_step`` (``t >= t_c - 1e-12``).
 
     ``dist[i]`` rows: gain, frequency factor, phase shift per channel; ``amp``, ``freq``, ``phase``,
     ``power`` the sum's terms.
     """
-    decay = decay_amplitude * math.exp(-t / decay_time) * 1.0
-    for c in range(out.shape[0]):
-        s, d = dist[i, 1, c], dist[i, 2, c]
-        total = decay
-        last_arg, v = np.nan, 0.0
-        for j in range(amp.shape[0]):
-            arg = s * freq[j] * t + phase[j] + d
-            if arg != last_arg:  # terms with the same argument (paper 003: sin t and sin^3 t) share the sine
-                v = math.sin(arg)
-                last_arg = arg
-            vp = v
-            for _ in range(power[j] - 1):
-                vp = vp * v
-            total = total + amp[j] * vp
-        out[c] = dist[i, 0, c] * total
+    if has_dist:
+        decay = decay_amplitude * math.exp(-t / decay_time) * 1.0
+        for c in range(out.shape[0]):
+            s, d = dist[i, 1, c], dist[i, 2, c]
+            total = decay
+            last_arg, v = np.nan, 0.0
+            for j in range(amp.shape[0]):
+                arg = s * freq[j] * t + phase[j] + d
+                if arg != last_arg:  # terms with the same argument (paper 003: sin t and sin^3 t) share the sine
+                    v = math.sin(arg)
+                    last_arg = arg
+                vp = v
+                for _ in range(power[j] - 1):
+                    vp = vp * v
+                total = total + amp[j] * vp
+            out[c] = dist[i, 0, c] * total
+    if has_step:
+        for c in range(out.shape[0]):
+            height = step[i, c] if t >= step_time[c] - 1e-12 else 0.0
+            out[c] = out[c] + height if has_dist else height
 
 
 @njit
@@ -68,13 +77,12 @@ def wrap_angle(a):
 
 @njit
 def step(
-    x, command, center, half, arm, drag, mass, J, gravity,
-    dist, has_dist, amp, freq, phase, power, decay_amplitude, decay_time,
-    t0, t, ref_params, period, substeps,
-    max_tilt, max_rate, max_position_error, obs_scale, fine_scale,
-    x_out, applied, saturated, body, code, ref_out, error, d_now, obs,
+    x, command, mass, J, dist, step, t0, t, ref_params, x_out, applied, saturated, body, code, ref_out, error, d_now, obs,
+    center, half, arm, drag, gravity, has_dist, step_time, has_step, amp, freq, phase, power, decay_amplitude,
+    decay_time, period, substeps, max_tilt, max_rate, max_position_error, obs_scale, fine_scale,
 ):
-    """One control period of every copy, as ``TrajectoryBatch.step`` and ``TrajectoryBatch.observation`` do it.
+    """One control period of every copy (saturation, rotor mapping, RK4, termination, truth) and the
+    observation after it. The arguments up to ``obs`` are per copy (first axis N; they may be sliced by copies).
 
     :param x: states (N, 12) at the start of the period
     :param command: rotor-thrust commands (N, 4), N
@@ -82,6 +90,7 @@ def step(
     :param arm, drag: L and L_tau of the rotor mapping
     :param mass, J: per-copy mass (N,) and inertia diagonals (N, 3)
     :param dist: disturbance parameters (N, 3, 6); ``has_dist`` False when the scenario has none
+    :param step, step_time, has_step: the held-out step's heights (N, 6) and instants (6,), read when ``has_step``
     :param amp, freq, phase, power, decay_amplitude, decay_time: the disturbance's terms
     :param t0, t: times (N,) before and after the step
     :param ref_params: reference parameters (N, 5, 4) (``RampSinusoid.evaluate``)
@@ -92,6 +101,8 @@ def step(
     the tracking error, the disturbance after the step and the float32 observation (N, 26).
     """
     n = x.shape[0]
+    effect = (dist, has_dist, step, step_time, has_step)
+    terms = (amp, freq, phase, power, decay_amplitude, decay_time)
     h = period / substeps
     half_h = 0.5 * h
     sixth = h / 6.0
@@ -104,14 +115,8 @@ def step(
         # actuator saturation about the middle of the range, rotor mapping
         for j in range(4):
             dev = command[i, j] - center[j]
-            lim = half[j]
-            clipped = dev
-            if clipped < -lim:
-                clipped = -lim
-            if clipped > lim:
-                clipped = lim
-            applied[i, j] = center[j] + clipped
-            saturated[i, j] = abs(dev) >= lim
+            applied[i, j] = center[j] + clip(dev, half[j])
+            saturated[i, j] = abs(dev) >= half[j]
         F1, F2, F3, F4 = applied[i, 0], applied[i, 1], applied[i, 2], applied[i, 3]
         u1 = F1 + F2 + F3 + F4
         u2 = (F4 - F2) * arm
@@ -122,23 +127,23 @@ def step(
         # the plant over the period: RK4 sub-steps with the inputs held
         for j in range(12):
             xs[j] = x[i, j]
-        if has_dist:
-            disturbance(dist, i, t0[i] + 0.0, amp, freq, phase, power, decay_amplitude, decay_time, w0)
+        if has_dist or has_step:
+            disturbance(*effect, i, t0[i] + 0.0, *terms, w0)
         for k in range(substeps):
             tau = k * h
-            if has_dist and k > 0 and tau != (k - 1) * h + h:
-                disturbance(dist, i, t0[i] + tau, amp, freq, phase, power, decay_amplitude, decay_time, w0)
+            if (has_dist or has_step) and k > 0 and tau != (k - 1) * h + h:
+                disturbance(*effect, i, t0[i] + tau, *terms, w0)
             derivatives(xs, u1, u2, u3, u4, w0, m, ix, iy, iz, gravity, k1)
-            if has_dist:
-                disturbance(dist, i, t0[i] + (tau + 0.5 * h), amp, freq, phase, power, decay_amplitude, decay_time, w1)
+            if has_dist or has_step:
+                disturbance(*effect, i, t0[i] + (tau + 0.5 * h), *terms, w1)
             for j in range(12):
                 xk[j] = xs[j] + half_h * k1[j]
             derivatives(xk, u1, u2, u3, u4, w1, m, ix, iy, iz, gravity, k2)
             for j in range(12):
                 xk[j] = xs[j] + half_h * k2[j]
             derivatives(xk, u1, u2, u3, u4, w1, m, ix, iy, iz, gravity, k3)
-            if has_dist:
-                disturbance(dist, i, t0[i] + (tau + h), amp, freq, phase, power, decay_amplitude, decay_time, w0)
+            if has_dist or has_step:
+                disturbance(*effect, i, t0[i] + (tau + h), *terms, w0)
             for j in range(12):
                 xk[j] = xs[j] + h * k3[j]
             derivatives(xk, u1, u2, u3, u4, w0, m, ix, iy, iz, gravity, k4)
@@ -160,9 +165,9 @@ def step(
         for c in range(3):
             error[i, c] = xs[c] - ref_out[i, 0, c]
         error[i, 3] = wrap_angle(xs[5] - ref_out[i, 0, 3])
-        if has_dist:
+        if has_dist or has_step:
             if ti != t0[i] + ((substeps - 1) * h + h):  # else w0 holds d(t) already (the last stage's time)
-                disturbance(dist, i, ti, amp, freq, phase, power, decay_amplitude, decay_time, w0)
+                disturbance(*effect, i, ti, *terms, w0)
             for c in range(6):
                 d_now[i, c] = w0[c]
         else:

@@ -1,15 +1,13 @@
-"""Kernels of the quadrotor attitude env: the plant over one control period, and the whole batch step.
+"""The quadrotor attitude plant's control period, written once (compiled with numba, or run as Python).
 
-Numpy twins (the specification; tests compare each kernel against its twin):
-
-- :func:`integrate_zoh` is :func:`uavgym.integrators.integrate_zoh` over
-  :func:`uavgym.plants.quadrotor_attitude.derivatives`, with the torque held and the scenario's sinusoidal
-  disturbance ``d_i(t) = A_i sin(w_i t + phi_i)`` evaluated at each RK4 stage's time;
-- :func:`step` is the numpy path of :meth:`uavgym.envs.quadrotor_attitude.AttitudeBatch.step`
-  (saturation, integration, termination code, truth; the reward is computed after it, in numpy) plus
-  :meth:`~uavgym.envs.quadrotor_attitude.AttitudeBatch.observation` of the measurement after the step.
-
-Each repeats its twin's arithmetic in the same order, one copy at a time. Importing this module imports numba.
+:func:`step` is the whole period of :class:`uavgym.envs.quadrotor_attitude.AttitudeBatch`, copy by copy:
+saturation (:func:`uavgym.kernels.scalar.clip`), ``substeps`` RK4 steps of :func:`derivatives` with the
+torque held and the scenario's disturbance (sinusoids ``d_i(t) = A_i sin(w_i t + phi_i)`` plus a held-out
+step) evaluated at each stage's time, the termination code, the truth after the period and the observation
+of the new measurement. Its equations are those of :mod:`uavgym.plants.quadrotor_attitude` (the documented
+model, numpy, batch-first), which ``tests/test_vector_env.py`` integrates with
+:func:`uavgym.integrators.integrate_zoh` to check this kernel (to 1e-12: the C library's ``tan`` here,
+numpy's SIMD ``tan`` there). :func:`integrate_zoh` is the RK4 part alone (the benchmark's floor).
 """
 
 from __future__ import annotations
@@ -19,6 +17,7 @@ import math
 import numpy as np
 
 from uavgym.kernels import njit
+from uavgym.kernels.scalar import clip
 
 
 @njit
@@ -42,45 +41,54 @@ def derivatives(phi, theta, p, q, r, tx, ty, tz, jx, jy, jz):
 
 
 @njit
-def disturbance(dist, i, t):
-    """d(t) of copy ``i`` (``dist[i]`` rows: amplitude, angular frequency, phase per channel)."""
-    return (
-        dist[i, 0, 0] * math.sin(dist[i, 1, 0] * t + dist[i, 2, 0]),
-        dist[i, 0, 1] * math.sin(dist[i, 1, 1] * t + dist[i, 2, 1]),
-        dist[i, 0, 2] * math.sin(dist[i, 1, 2] * t + dist[i, 2, 2]),
-    )
+def disturbance(dist, has_dist, step, step_time, has_step, i, t):
+    """d(t) of copy ``i``: the sinusoids of ``dist[i]`` (rows amplitude, angular frequency, phase per channel)
+    when ``has_dist``, plus the step heights ``step[i]`` from ``step_time`` on when ``has_step`` (the
+    :class:`~uavgym.effects.disturbances.StepDisturbanceState` rule ``t >= t_i - 1e-12``)."""
+    dx = dy = dz = 0.0
+    if has_dist:
+        dx = dist[i, 0, 0] * math.sin(dist[i, 1, 0] * t + dist[i, 2, 0])
+        dy = dist[i, 0, 1] * math.sin(dist[i, 1, 1] * t + dist[i, 2, 1])
+        dz = dist[i, 0, 2] * math.sin(dist[i, 1, 2] * t + dist[i, 2, 2])
+    if has_step:
+        sx = step[i, 0] if t >= step_time[0] - 1e-12 else 0.0
+        sy = step[i, 1] if t >= step_time[1] - 1e-12 else 0.0
+        sz = step[i, 2] if t >= step_time[2] - 1e-12 else 0.0
+        if has_dist:
+            return dx + sx, dy + sy, dz + sz
+        return sx, sy, sz
+    return dx, dy, dz
 
 
 @njit
-def total_torque(ux, uy, uz, dist, has_dist, i, t):
-    """Applied torque plus the disturbance of copy ``i`` at time ``t``."""
-    if not has_dist:  # the numpy path adds a zero disturbance; so do we (it turns -0.0 into +0.0)
-        return ux + 0.0, uy + 0.0, uz + 0.0
-    dx, dy, dz = disturbance(dist, i, t)
+def total_torque(ux, uy, uz, dist, has_dist, step, step_time, has_step, i, t):
+    """Applied torque plus the disturbance of copy ``i`` at time ``t`` (a zero disturbance is added too, as
+    in the model: it turns -0.0 into +0.0)."""
+    dx, dy, dz = disturbance(dist, has_dist, step, step_time, has_step, i, t)
     return ux + dx, uy + dy, uz + dz
 
 
 @njit
-def integrate_copy(x, i, ux, uy, uz, jx, jy, jz, dist, has_dist, t0, period, substeps):
+def integrate_copy(x, i, ux, uy, uz, jx, jy, jz, dist, has_dist, step, step_time, has_step, t0, period, substeps):
     """State of copy ``i`` after one control period of ``substeps`` RK4 steps with the torque held."""
     phi, theta, psi, p, q, r = x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5]
     h = period / substeps
     half = 0.5 * h
     sixth = h / 6.0
-    tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, i, t0 + 0.0)
+    tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, step, step_time, has_step, i, t0 + 0.0)
     for k in range(substeps):
         tau = k * h
         if k > 0 and tau != (k - 1) * h + h:  # this stage's time differs from the last stage's: evaluate
-            tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, i, t0 + tau)
+            tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, step, step_time, has_step, i, t0 + tau)
         a0, a1, a2, a3, a4, a5 = derivatives(phi, theta, p, q, r, tx, ty, tz, jx, jy, jz)
-        mx, my, mz = total_torque(ux, uy, uz, dist, has_dist, i, t0 + (tau + 0.5 * h))
+        mx, my, mz = total_torque(ux, uy, uz, dist, has_dist, step, step_time, has_step, i, t0 + (tau + 0.5 * h))
         b0, b1, b2, b3, b4, b5 = derivatives(
             phi + half * a0, theta + half * a1, p + half * a3, q + half * a4, r + half * a5, mx, my, mz, jx, jy, jz
         )
         c0, c1, c2, c3, c4, c5 = derivatives(
             phi + half * b0, theta + half * b1, p + half * b3, q + half * b4, r + half * b5, mx, my, mz, jx, jy, jz
         )
-        tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, i, t0 + (tau + h))
+        tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, step, step_time, has_step, i, t0 + (tau + h))
         d0, d1, d2, d3, d4, d5 = derivatives(
             phi + h * c0, theta + h * c1, p + h * c3, q + h * c4, r + h * c5, tx, ty, tz, jx, jy, jz
         )
@@ -95,7 +103,8 @@ def integrate_copy(x, i, ux, uy, uz, jx, jy, jz, dist, has_dist, t0, period, sub
 
 @njit
 def integrate_zoh(x, u, J, dist, has_dist, t0, period, substeps, out):
-    """Advance every copy over one control period: ``substeps`` RK4 steps with ``u`` held.
+    """Advance every copy over one control period: ``substeps`` RK4 steps with ``u`` held, under the sinusoidal
+    disturbance alone (the RK4 part of :func:`step`).
 
     :param x: states (N, 6) at the start of the period
     :param u: applied (saturated) torques (N, 3), N m
@@ -109,36 +118,30 @@ def integrate_zoh(x, u, J, dist, has_dist, t0, period, substeps, out):
     """
     for i in range(x.shape[0]):
         s = integrate_copy(
-            x, i, u[i, 0], u[i, 1], u[i, 2], J[i, 0], J[i, 1], J[i, 2], dist, has_dist, t0[i], period, substeps
+            x, i, u[i, 0], u[i, 1], u[i, 2], J[i, 0], J[i, 1], J[i, 2], dist, has_dist, u, J[0], False,
+            t0[i], period, substeps,
         )
         for j in range(6):
             out[i, j] = s[j]
 
 
 @njit
-def clip(v, limit):
-    """np.clip(v, -limit, limit) (a NaN stays NaN)."""
-    if v < -limit:
-        return -limit
-    if v > limit:
-        return limit
-    return v
-
-
-@njit
 def step(
-    x, command, J, dist, has_dist, t0, t, ref, period, substeps, limit,
-    max_tilt, max_rate, obs_scale, fine_scale,
-    x_out, applied, saturated, code, error, d_now, obs,
+    x, command, J, dist, step, t0, t, ref, x_out, applied, saturated, code, error, d_now, obs,
+    has_dist, step_time, has_step, period, substeps, limit, max_tilt, max_rate, obs_scale, fine_scale,
 ):
-    """One control period of every copy, as ``AttitudeBatch.step`` and ``AttitudeBatch.observation`` do it.
+    """One control period of every copy (saturation, RK4, termination, truth) and the observation after it.
 
-    Inputs as :func:`integrate_zoh`, plus the commanded torques ``command`` (N, 3), the times after the
-    step ``t`` (N,), the reference after the step ``ref`` (N, 3, 3), the torque limit, the envelope
-    (``max_tilt``, ``max_rate``), the observation's per-entry scales ``obs_scale`` (18,) and the scales of
-    its fine errors ``fine_scale`` (3,). Writes the new states, the applied torques and the
-    saturation mask, the termination code (0 running, 1 non-finite, 2 tilt, 3 rate), the
-    tracking error and the disturbance after the step, and the float32 observation of the new measurement.
+    Per copy (first axis N; the arguments up to ``obs`` may be sliced by copies): the states ``x`` (N, 6) at
+    the start of the period, the commanded torques ``command`` (N, 3), the plant inertias ``J`` (N, 3), the
+    sinusoid parameters ``dist`` (N, 3, 3) (read when ``has_dist``), the step heights ``step`` (N, 3) (read
+    when ``has_step``, with the step instants ``step_time`` (3,)), the times at the start ``t0`` and end ``t``
+    of the period (N,), the reference after the period ``ref`` (N, 3, 3); the outputs: the new states, the
+    applied torques and the saturation mask, the termination code (0 running, 1 non-finite, 2 tilt, 3 rate),
+    the tracking error and the disturbance after the step, and the float32 observation of the new
+    measurement. Shared: the control ``period`` (s) and its RK4 ``substeps``, the torque ``limit``, the
+    envelope (``max_tilt``, ``max_rate``), the observation's per-entry scales ``obs_scale`` (18,) and the
+    scales of its fine errors ``fine_scale`` (3,).
     """
     for i in range(x.shape[0]):
         # actuator saturation
@@ -147,7 +150,10 @@ def step(
         for j in range(3):
             saturated[i, j] = abs(command[i, j]) >= limit
         # the plant over the period
-        s = integrate_copy(x, i, ux, uy, uz, J[i, 0], J[i, 1], J[i, 2], dist, has_dist, t0[i], period, substeps)
+        s = integrate_copy(
+            x, i, ux, uy, uz, J[i, 0], J[i, 1], J[i, 2], dist, has_dist, step, step_time, has_step, t0[i], period,
+            substeps,
+        )
         finite = True
         for j in range(6):
             x_out[i, j] = s[j]
@@ -164,10 +170,7 @@ def step(
         # truth after the step
         for j in range(3):
             error[i, j] = s[j] - ref[i, 0, j]
-        if has_dist:
-            d_now[i, 0], d_now[i, 1], d_now[i, 2] = disturbance(dist, i, t[i])
-        else:
-            d_now[i, 0], d_now[i, 1], d_now[i, 2] = 0.0, 0.0, 0.0
+        d_now[i, 0], d_now[i, 1], d_now[i, 2] = disturbance(dist, has_dist, step, step_time, has_step, i, t[i])
         # observation of the new measurement: [att, rate, ref, ref_rate, att - ref, last input] / scales
         for j in range(6):
             obs[i, j] = np.float32(s[j] / obs_scale[j])

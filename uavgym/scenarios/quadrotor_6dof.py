@@ -38,6 +38,7 @@ import numpy as np
 
 from uavgym import perturbations as pert
 from uavgym.effects.disturbances import PowerSinusoidSum, StepDisturbance
+from uavgym.plants.quadrotor_6dof import QuadrotorParams
 from uavgym.references import RampSinusoid
 from uavgym.scenarios import check_measurement_noise, draw_scale, lookup
 from uavgym.validation import require_nonnegative, require_positive, require_scale_range
@@ -83,6 +84,8 @@ class TrajectoryScenario:
     :param measurement_noise: standard deviation of white Gaussian noise on each measured output (the 12
         state entries, :data:`MEASURED_OUTPUTS`; m, rad, m/s, rad/s), or None for exact measurements
     :param step_disturbance: a step on d1..d6 (m/s^2, rad/s^2) added to ``disturbance``, or None
+    :param plant: the plant's nominal parameters (:class:`~uavgym.plants.quadrotor_6dof.QuadrotorParams`);
+        the controllers are given these as their model
     """
 
     name: str
@@ -106,8 +109,11 @@ class TrajectoryScenario:
     steady_state_from: float = 6.0
     measurement_noise: tuple[float, ...] | None = None
     step_disturbance: StepDisturbance | None = None
+    plant: QuadrotorParams = QuadrotorParams()
 
     def __post_init__(self) -> None:
+        if not isinstance(self.plant, QuadrotorParams):
+            raise TypeError(f"plant must be a QuadrotorParams, got {type(self.plant).__name__}")
         require_positive("duration (s)", self.duration)
         require_positive("control_period (s)", self.control_period)
         require_positive("physics_step (s)", self.physics_step)

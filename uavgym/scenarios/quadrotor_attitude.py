@@ -30,6 +30,7 @@ import numpy as np
 
 from uavgym import perturbations as pert
 from uavgym.effects.disturbances import SinusoidalDisturbance, StepDisturbance
+from uavgym.plants.quadrotor_attitude import AttitudeParams
 from uavgym.references import Sinusoid, SmoothStep
 from uavgym.scenarios import check_measurement_noise, draw_scale, lookup
 from uavgym.validation import require_nonnegative, require_positive, require_scale_range
@@ -63,6 +64,8 @@ class AttitudeScenario:
     :param measurement_noise: standard deviation of white Gaussian noise on each measured output
         [phi, theta, psi (rad), p, q, r (rad/s)], or None for exact measurements
     :param step_disturbance: a torque step (N m) added to ``disturbance``, or None
+    :param plant: the plant's parameters (nominal inertia J and torque limit tau_bar); the controllers are
+        given these as their model (:class:`~uavgym.plants.quadrotor_attitude.AttitudeParams`)
     """
 
     name: str
@@ -80,8 +83,11 @@ class AttitudeScenario:
     steady_state_from: float = 5.0
     measurement_noise: tuple[float, ...] | None = None
     step_disturbance: StepDisturbance | None = None
+    plant: AttitudeParams = AttitudeParams()
 
     def __post_init__(self) -> None:
+        if not isinstance(self.plant, AttitudeParams):
+            raise TypeError(f"plant must be an AttitudeParams, got {type(self.plant).__name__}")
         require_positive("duration (s)", self.duration)
         require_positive("control_period (s)", self.control_period)
         require_positive("physics_step (s)", self.physics_step)

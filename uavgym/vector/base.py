@@ -1,32 +1,28 @@
 """The generic native vector env: N copies of a uavgym env stepped as one batch.
 
 A uavgym env is a thin ``gymnasium.Env`` over a *batch*, the batch-first core of its plant
-(``AttitudeBatch`` for the attitude env) built for one copy. :class:`BatchVectorEnv` is the same env over
-the same batch built for N copies, so one numpy (or compiled) call advances all N; a plant gets its vector
-env by a small subclass that builds its batch (see :mod:`uavgym.vector.quadrotor_attitude`).
+(:class:`uavgym.envs.batch.PlantBatch`) built for one copy. :class:`BatchVectorEnv` is the same env over the
+same batch built for N copies, so one numpy (or compiled) call advances all N; :class:`PlantVectorEnv` builds
+it for any plant from the plant's single env, and :mod:`uavgym.vector.plant` is the one ``vector_entry_point``
+every plain id registers (its residual id gets :func:`uavgym.vector.residual.make_residual_vector_env`).
 
-What a batch must offer (the attitude batch is the reference):
+What a batch must offer (:class:`~uavgym.envs.batch.PlantBatch` offers it):
 
 - ``num_envs``; ``spec`` (:class:`uavgym.control.ControlSpec`: ``denormalize`` maps actions in [-1, 1] to
   physical inputs);
 - ``reset(rngs, rows)``: new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``;
-- ``step(command) -> (reward, code, truncated, info)``: one control period of every copy for physical
-  inputs (N, m); ``code`` (N,) is 0 while running, else a key of the env's termination reasons; ``info`` a
-  dict of fresh (N, ...) arrays (the caller may keep and change them);
+- ``step(command) -> (reward, code, truncated, info)`` (a :class:`~uavgym.envs.batch.BatchStep`): one
+  control period of every copy for physical inputs (N, m); ``code`` (N,) is 0 while running, else a key of
+  the env's termination reasons; ``info`` a dict of fresh (N, ...) arrays (the caller may keep and change them);
 - ``measurement()``, ``observation(measurement)``, ``truth()`` (the reset info; ``truth(rows)`` if it
   can compute it for some copies only); optionally ``current_observation()``, the observation of the
   current state if the batch already has it.
-
-A plant's vector env is a subclass whose ``__init__`` builds the single env (for its argument checks and
-spaces), then the batch for N copies, and calls ``BatchVectorEnv.__init__`` (see
-:class:`uavgym.vector.quadrotor_attitude.QuadrotorAttitudeVectorEnv`); registering it as the id's
-``vector_entry_point`` makes ``gym.make_vec`` (and ``train.py --n-envs N``) use it, and its residual id
-gets :func:`uavgym.vector.residual.make_residual_vector_env` as vector entry point.
 """
 
 from __future__ import annotations
 
 import inspect
+from functools import lru_cache
 from typing import Any, Mapping, Sequence
 
 import gymnasium as gym
@@ -413,38 +409,45 @@ def _overwrite_rows(infos: dict[str, Any], reset_infos: Mapping[str, Any], rows:
 
 
 class PlantVectorEnv(BatchVectorEnv):
-    """The vector env of a plant whose single env is a ``gymnasium.Env`` over a batch of one.
+    """The vector env of any plant whose single env is a :class:`uavgym.envs.base.BatchEnv`: ``num_envs``
+    copies of the single env as one batch of its ``batch_type`` (spaces, reward, info and episode end: the
+    single env's docstring; autoreset and seeding: :class:`BatchVectorEnv`).
 
-    A plant's vector env is this class with two attributes set: ``single_env`` (the env class; it must
-    have ``batch``, ``scenario`` and ``params`` attributes) and ``termination_reasons``. The single env is
-    built first (its argument checks and spaces are the vector env's), then its batch class for N copies
-    (:meth:`make_batch`).
+    One class serves every plant: :func:`vector_env_class` binds it to a single env (``single_env``), and
+    every plain id registers ``"uavgym.vector.plant:<module>.<EnvClass>"`` as its ``vector_entry_point``
+    (:mod:`uavgym.vector.plant`). The single env is built first (its argument checks and spaces are the vector
+    env's), then its batch type for N copies (:meth:`make_batch`).
 
     :param num_envs: number of copies N
     :param autoreset_mode: ``"NextStep"`` (default), ``"SameStep"`` or ``"Disabled"``
     :param max_episode_steps: optional extra truncation (the env truncates itself at the scenario's duration)
-    :param env_kwargs: the single env's arguments (``scenario``, ``params``, ``reward``, ...)
+    :param threads: threads the compiled step may use for large N (``N / threads >= 1024``); the results
+        do not depend on it
+    :param env_kwargs: the single env's arguments (``scenario``, ``params``, ``reward``, ``render_mode``, ...)
     """
 
     single_env: type[gym.Env]
-    termination_reasons: Mapping[int, str]
 
     def __init__(
         self,
         num_envs: int = 1,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         max_episode_steps: int | None = None,
+        threads: int = 1,
         **env_kwargs: Any,
     ) -> None:
         if not (isinstance(num_envs, int) and num_envs >= 1):
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if not (isinstance(threads, int) and threads >= 1):
+            raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
         single = self.single_env(**env_kwargs)
         batch = self.make_batch(single, num_envs)
+        batch.threads = threads
         super().__init__(
             batch,
             single.observation_space,
             single.action_space,
-            self.termination_reasons,
+            single.termination_reasons,
             autoreset_mode=autoreset_mode,
             max_episode_steps=max_episode_steps,
             render_env=single,
@@ -454,5 +457,15 @@ class PlantVectorEnv(BatchVectorEnv):
 
     @staticmethod
     def make_batch(single: gym.Env, num_envs: int) -> Any:
-        """The single env's batch class built for ``num_envs`` copies (override if its signature differs)."""
-        return type(single.batch)(single.scenario, single.params, num_envs, single.batch.reward_weights)
+        """The single env's batch type built for ``num_envs`` copies of its scenario and reward."""
+        return type(single.batch)(single.scenario, num_envs, single.batch.reward_weights)
+
+
+@lru_cache(maxsize=None)
+def vector_env_class(single_env: type[gym.Env]) -> type[PlantVectorEnv]:
+    """:class:`PlantVectorEnv` bound to ``single_env`` (one class per env class, named ``<Env>Vector``)."""
+    return type(f"{single_env.__name__}Vector", (PlantVectorEnv,), {
+        "single_env": single_env, "__module__": "uavgym.vector.plant", "__qualname__": f"{single_env.__name__}Vector",
+        "__doc__": f"``num_envs`` copies of :class:`{single_env.__module__}.{single_env.__name__}` as one batch "
+                   f"(:class:`uavgym.vector.base.PlantVectorEnv`).",
+    })
