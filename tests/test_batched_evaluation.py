@@ -1,5 +1,5 @@
 """Batched evaluation: ``rollout_batch`` records on a native vector env exactly what ``rollout`` records one
-seed at a time, and ``evaluate`` (which runs all seeds at once) gives the one-by-one loop's numbers, on every
+seed at a time on the single env, and ``evaluate`` (which runs all seeds at once) gives the one-by-one loop's numbers, on every
 plant, with every expert, and when copies end at different steps."""
 
 import dataclasses
@@ -93,7 +93,7 @@ def test_copies_that_end_early_are_recorded_to_their_end_only():
     seeds = list(range(20, 28))
     envs = gym.make_vec(env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point",
                         autoreset_mode="Disabled", scenario=sc)
-    batch = rollout_batch(envs, TipsSomeOver(envs.control_spec, len(seeds)), seeds)
+    batch = rollout_batch(envs, [TipsSomeOver(envs.control_spec, len(seeds))], [seeds])[0]
     runs, _ = loop(env_id, TipsSomeOver, sc, seeds)
     steps = [r["steps"] for r in runs]
     assert min(steps) < max(steps) == sc.num_steps and len(set(steps)) >= 3  # several different ends
@@ -103,15 +103,28 @@ def test_copies_that_end_early_are_recorded_to_their_end_only():
         assert record["time"].shape == (record["steps"] + 1,) and record["reward"].shape == (record["steps"],)
 
 
-def test_rollout_batch_refuses_a_wrong_seed_count_or_autoreset_mode():
+def test_rollout_batch_refuses_what_does_not_fit_the_env():
     env_id = "uavgym/QuadrotorAttitude-v0"
     envs = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", autoreset_mode="Disabled")
     expert = FiniteTimeBackstepping(envs.control_spec, 2)
-    with pytest.raises(ValueError, match=r"1 controller\(s\) x 3 seed\(s\) need 3 copies, the vector env has 2"):
-        rollout_batch(envs, expert, [1, 2, 3])
-    next_step = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
-    with pytest.raises(ValueError, match="autoreset_mode='Disabled', got 'NextStep'"):
-        rollout_batch(next_step, expert, [1, 2])
+    with pytest.raises(ValueError, match=r"3 seed\(s\) need 3 copies, the env has 2"):
+        rollout_batch(envs, [expert], [[1, 2, 3]])
+    with pytest.raises(ValueError, match=r"one list of seeds per controller: 1 controller\(s\), 2 list\(s\)"):
+        rollout_batch(envs, [expert], [[1], [2]])
+    with pytest.raises(ValueError, match="FiniteTimeBackstepping has no attribute 'energy' to record"):
+        rollout_batch(envs, [expert], [[1, 2]], record=[["energy"]])
+
+
+def test_exact_inputs_skip_the_float32_action_space():
+    env_id = "uavgym/QuadrotorAttitude-v0"
+    env = gym.make(env_id, scenario=short_randomized(env_id))
+    spec = env.unwrapped.control_spec
+    through_env = rollout(env, FiniteTimeBackstepping(spec, 1), seed=5)
+    exact = rollout(env, FiniteTimeBackstepping(spec, 1), seed=5, exact_inputs=True)
+    unsaturated = np.abs(exact["commanded_input"]) < spec.input_high
+    np.testing.assert_array_equal(exact["applied_input"][unsaturated], exact["commanded_input"][unsaturated])
+    assert not np.array_equal(through_env["applied_input"], exact["applied_input"])  # float32 rounds the input
+    np.testing.assert_allclose(through_env["attitude"], exact["attitude"], rtol=0, atol=1e-6)
 
 
 def test_markdown_puts_the_headline_metric_first():

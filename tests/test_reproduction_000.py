@@ -54,7 +54,7 @@ def _check_run(run: dict, observer: bool) -> None:
         assert _number(run[key]) >= 0.0
     assert _number(run["settling_roll_s"]) <= _number(run["settling_s"])  # roll is one of the 3 axes
     assert 0.0 <= run["saturation_pct"] <= 100.0
-    assert isinstance(run["saturation_intervals"], int) and run["saturation_intervals"] >= 0
+    assert float(run["saturation_intervals"]).is_integer() and run["saturation_intervals"] >= 0
     assert (run["saturation_intervals"] == 0) == (run["saturation_pct"] == 0.0) == (run["saturation_first_s"] is None)
     assert isinstance(run["saturation_initial_transient_only"], bool)
     assert run["overshoot_roll_pct"] >= 0.0 and run["peak_torque_ratio"] > 0.0
@@ -62,8 +62,9 @@ def _check_run(run: dict, observer: bool) -> None:
     if observer:
         assert len(run["dist_est_rms_axis_Nm"]) == 3
         assert all(0.0 <= v < 0.1 for v in run["dist_est_rms_axis_Nm"])  # N m, disturbances up to 0.5
+        assert run["dist_est_rms_Nm"] == pytest.approx(math.hypot(*run["dist_est_rms_axis_Nm"]), rel=1e-12)
     else:
-        assert run["dist_est_rms_axis_Nm"] is None
+        assert run["dist_est_rms_axis_Nm"] is None and "dist_est_rms_Nm" not in run
 
 
 def test_exit_code_and_stdout(outputs):

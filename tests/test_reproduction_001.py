@@ -66,10 +66,10 @@ def test_claims_follow_the_estimation_numbers():
            "d1_gust_rms": dict.fromkeys(rep.AXES, 0.05), "d1_gust_error_rms": dict.fromkeys(rep.AXES, 0.01),
            "d2_after_gust_rms": dict.fromkeys("pqr", 1.0), "d2_after_gust_error_rms": dict.fromkeys("pqr", 0.5)}
     good = {"settling_before_gust_s": 1.0, "recovery_after_gust_s": 1.0, "rmse_deg": dict.fromkeys(rep.AXES, 0.5),
-            "input_limit_pct": 0.0, "max_command_over_limit": 0.5}
+            "saturation_pct": 0.0, "max_command_over_limit": 0.5}
     bad = dict(good, settling_before_gust_s=float("inf"), rmse_deg=dict.fromkeys(rep.AXES, 2.0))
-    windup = {"paper": dict(good, terminated=False, input_limit_pct=5.0),
-              "paper-no-aux": dict(good, terminated=False, input_limit_pct=50.0)}
+    windup = {"paper": dict(good, terminated=False, saturation_pct=5.0),
+              "paper-no-aux": dict(good, terminated=False, saturation_pct=50.0)}
     res = {"estimation": {"paper": {"paper": est}, "paper-no-fault": {"paper": est}, "paper-tight-output": {"paper": est}},
            "tracking": {"paper": {"paper": good, "backstepping": bad}, "paper-250Nm": windup}}
     s = rep.Settings()
@@ -79,7 +79,7 @@ def test_claims_follow_the_estimation_numbers():
     assert verdicts == [True, False, False, True, True, True, True, True, True, True, True]
     # a laxer "accurate" threshold passes the d2 claims
     assert [c["pass"] for c in rep._claims(res, "paper", dataclasses.replace(s, accurate_fraction=0.6))][1:3] == [True, True]
-    windup["paper"]["input_limit_pct"] = 49.5  # a tie (within 2 %) is no improvement
+    windup["paper"]["saturation_pct"] = 49.5  # a tie (within 2 %) is no improvement
     assert rep._claims(res, "paper", s)[-1]["pass"] is False
     res["estimation"]["paper"] = {}
     assert [c["pass"] for c in rep._claims(res, "paper", s)] == [False]

@@ -14,6 +14,7 @@ from baselines.reproduction import PAPERS
 from baselines.reproduction import paper004 as rep
 from baselines.reproduction.runner import group, run_groups
 from baselines.slung_load import CFOAntiSwing, ESOAntiSwing, SwingPID, WAAntiSwing
+from uavgym.rollout import rollout
 from uavgym.scenarios.slung_load import get_scenario
 
 S = rep.Settings()
@@ -32,20 +33,12 @@ def test_paper_004_is_dispatched():
 def test_simulate_copies_are_single_env_episodes(cls):
     sc = dataclasses.replace(get_scenario("randomized"), duration=1.0)
     both = _one(sc, cls, seeds=(3, 4))
-    env = gym.make("uavgym/SlungLoad-v0", scenario=sc).unwrapped
-    spec = env.control_spec
+    env = gym.make("uavgym/SlungLoad-v0", scenario=sc)
     for i, seed in enumerate((3, 4)):
-        ctrl = cls(spec, 1)
-        _, info = env.reset(seed=seed)
-        states, inputs = [info["state"]], []
-        for _ in range(sc.num_steps):
-            u = ctrl.act(env.measurement)
-            inputs.append(u[0])
-            # float64 actions (rollout's float32 would round the input by 1e-7 N)
-            _, _, _, _, info = env.step(np.clip(spec.normalize(u[0]), -1.0, 1.0))
-            states.append(info["state"])
-        np.testing.assert_allclose(both[i]["state"], np.array(states), rtol=0, atol=1e-12)
-        np.testing.assert_allclose(both[i]["applied_input"], np.array(inputs), rtol=0, atol=1e-12)
+        # the physical command as it is, as the reproductions give it (float32 actions would round it by 1e-7 N)
+        alone = rollout(env, cls(env.unwrapped.control_spec, 1), seed=seed, exact_inputs=True)
+        for key in ("state", "applied_input", "commanded_input", "cable_tension"):
+            np.testing.assert_array_equal(both[i][key], alone[key], err_msg=key)
     assert not np.allclose(both[0]["state"], both[1]["state"])
 
 

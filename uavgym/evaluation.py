@@ -3,7 +3,7 @@
 Every controller sees the same seeds, so the same initial states, disturbances and model mismatch; the
 change of a metric against the reference controller is computed per seed and summarised by its mean and
 a Student-t confidence interval over seeds (a paired comparison). Every controller on every seed runs at
-once, as the copies of the plant's native vector env (:func:`uavgym.rollout.rollout_batches`: the same
+once, as the copies of the plant's native vector env (:func:`uavgym.rollout.rollout_batch`: the same
 records as one episode per seed). A held-out perturbation (:mod:`uavgym.perturbations`) may be applied on top of the
 scenario. ``uavgym evaluate`` is the CLI.
 """
@@ -24,7 +24,7 @@ import numpy as np
 
 from uavgym.control import ControllerFactory
 from uavgym.perturbations import PERTURBATIONS, check_perturbation, perturb
-from uavgym.rollout import rollout_batches
+from uavgym.rollout import rollout_batch
 
 
 def paired_difference(values: np.ndarray, reference: np.ndarray, confidence: float = 0.95) -> dict[str, float]:
@@ -203,7 +203,7 @@ def evaluate(
     """Run each controller for one episode per seed and compute the env's episode metrics.
 
     Every controller on every seed runs in one batch of the env's native vector env (controller ``j`` on
-    seed ``seeds[i]`` is copy ``j len(seeds) + i``, autoreset off; :func:`uavgym.rollout.rollout_batches`),
+    seed ``seeds[i]`` is copy ``j len(seeds) + i``, autoreset off; :func:`uavgym.rollout.rollout_batch`),
     which records exactly what one episode per seed of the single env records.
 
     :param env_id: a plain uavgym env id
@@ -238,7 +238,8 @@ def evaluate(
     def on_step(k: int) -> None:
         progress(k, total)
 
-    for name, runs in zip(controllers, rollout_batches(envs, built, seeds, on_step=on_step if progress else None)):
+    runs_of = rollout_batch(envs, built, [seeds] * len(built), on_step=on_step if progress else None)
+    for name, runs in zip(controllers, runs_of):
         values[name] = {}
         for trajectory in runs:
             for metric, value in env.episode_metrics(trajectory).items():

@@ -24,8 +24,9 @@ it (float32 actions, as :func:`uavgym.rollout.rollout`):
 Metrics: the env's own (:meth:`uavgym.envs.quadrotor_attitude.QuadrotorAttitudeEnv.episode_metrics`:
 ``settling_s`` with the paper's band |error| < 0.02 rad on the 3-axis error, from t0 = 0 or the step time;
 ``overshoot_roll_pct`` scaled by the roll reference's size; ``saturation_pct`` and ``saturation_intervals``;
-``ss_rms_rad`` and ``ss_rms_roll_rad`` from the scenario's ``steady_state_from`` = 5 s), and ours, from
-:mod:`uavgym.metrics`:
+``ss_rms_rad`` and ``ss_rms_roll_rad`` from the scenario's ``steady_state_from`` = 5 s; ``dist_est_rms_Nm``,
+the norm over the axes of the disturbance-estimation error's RMS from 5 s; ``diverged``), under the env's
+keys, and ours beside them, from :mod:`uavgym.metrics`:
 
 - ``settling_roll_s``: :func:`uavgym.metrics.settling_time` of the roll error alone;
 - ``saturation_first_s`` / ``saturation_last_s``: the first and last saturated instant, and
@@ -34,8 +35,11 @@ Metrics: the env's own (:meth:`uavgym.envs.quadrotor_attitude.QuadrotorAttitudeE
 - ``peak_torque_ratio``: max |commanded torque| / tau_bar (> 1: the command was clipped);
 - ``input_tv_Nm``: :func:`uavgym.metrics.total_variation` of the applied torque from t0 (how smooth it is);
 - ``max_error_after_t0_rad`` and ``ss_max_roll_rad`` (max |roll error| from 5 s);
-- ``dist_est_rms_axis_Nm``: :func:`uavgym.metrics.estimation_error_rms` of d_hat - d per axis from 5 s, and
-  the same relative to the disturbance's own RMS there, ``dist_est_rel_pct``.
+- ``dist_est_rms_axis_Nm``: :func:`uavgym.metrics.estimation_error_rms` of d_hat - d per axis from 5 s (the
+  env's ``dist_est_rms_Nm`` is its norm), and the same relative to the disturbance's own RMS there,
+  ``dist_est_rel_pct``.
+
+:data:`TITLES` names each metric in the tables.
 
 The paper's vague words ("no noticeable", "clear") get our thresholds (:class:`Settings`). JSON (``--json``):
 SI units as in the key names; an infinite settling time is ``"inf"``; absent quantities (no observer, never
@@ -148,6 +152,23 @@ PAPER_PLATFORM = {
 # running and measuring
 
 
+TITLES: dict[str, tuple[str | None, str | None]] = {
+    "settling_s": ("Settling time, 3 axes (s)", "Settling 3 axes (s)"),
+    "settling_roll_s": ("Settling time, roll only (s)", "Settling roll (s)"),
+    "overshoot_roll_pct": ("Max. roll overshoot (%)", "Overshoot (%)"),
+    "max_error_after_t0_rad": (None, "Max error (rad)"),
+    "saturation_intervals": ("Saturation occurrence", "Sat. intervals"),
+    "saturation_pct": ("Saturated time (%)", "Saturated (%)"),
+    "saturation_initial_transient_only": ("Saturation only in first {initial_transient_s:g} s", None),
+    "peak_torque_ratio": ("Peak commanded torque / tau_bar", "Peak torque / tau_bar"),
+    "input_tv_Nm": (None, "Input TV (N m)"),
+    "ss_rms_roll_rad": ("Steady-state RMS, roll (rad)", "SS RMS roll (rad)"),
+    "ss_rms_rad": ("Steady-state RMS, 3 axes (rad)", None),
+}
+"""Metric key -> its title as a row of the simulation table and as a column of the other tables (None where
+it is not shown so; ``{...}``: a field of the setup)."""
+
+
 def _scenarios(s: Settings) -> dict[str, AttitudeScenario]:
     main = get_scenario(MAIN_SCENARIO)
     if tuple(main.initial_attitude) != tuple(s.initial_attitude):
@@ -187,7 +208,7 @@ def plan(s: Settings, tables: bool = True) -> Plan:
 
 
 def measure(run: Trajectory, scenario: AttitudeScenario, s: Settings) -> dict[str, Any]:
-    """The env's episode metrics of one run and ours (definitions in the module docstring)."""
+    """The env's episode metrics of one run, under its keys, and ours (definitions in the module docstring)."""
     out: dict[str, Any] = dict(episode_metrics(ENV_ID, scenario, run, params=AttitudeParams(torque_limit=s.torque_limit)))
     t = np.asarray(run["time"], dtype=float)
     e = np.asarray(run["tracking_error"], dtype=float)
@@ -199,7 +220,6 @@ def measure(run: Trajectory, scenario: AttitudeScenario, s: Settings) -> dict[st
         "termination": run["termination"],
         "steps": int(run["steps"]),
         "settling_roll_s": metrics.settling_time(t, e[:, 0], t0=t0),
-        "saturation_intervals": int(out["saturation_intervals"]),
         "saturation_first_s": float(sat_times[0]) if sat_times.size else None,
         "saturation_last_s": float(sat_times[-1]) if sat_times.size else None,
         "saturation_initial_transient_only": bool(np.all((sat_times >= t0) & (sat_times < t0 + s.initial_transient))),
@@ -210,7 +230,6 @@ def measure(run: Trajectory, scenario: AttitudeScenario, s: Settings) -> dict[st
         "dist_est_rms_axis_Nm": None,
         "dist_est_rel_pct": None,
     })
-    out.pop("dist_est_rms_Nm", None)
     if "estimate" in run and steady.any():
         est_t = np.asarray(run["estimate_time"], dtype=float)
         truth = np.asarray(run["disturbance"], dtype=float)[:-1]  # d at the instants the estimate was made
@@ -379,7 +398,7 @@ def _saturation_summary(m: dict[str, Any]) -> str:
     if n == 0:
         return "never saturated"
     word = "interval" if n == 1 else "intervals"
-    return f"{n} {word} in {m['saturation_first_s']:.2f}-{m['saturation_last_s']:.2f} s"
+    return f"{n:.0f} {word} in {m['saturation_first_s']:.2f}-{m['saturation_last_s']:.2f} s"
 
 
 def _rate_note(setup: dict[str, Any], scenario: str) -> str:
@@ -402,9 +421,11 @@ def tables(res: Results) -> list[Table]:
     setup = res.setup
     none = "-"
 
-    def rows_for(label: str, key: str, fmt: Callable[[Any], str], paper: dict[str, Any] | None,
+    def rows_for(key: str, fmt: Callable[[Any], str], paper: dict[str, Any] | None,
                  digits: int | None, approx: bool = True) -> list[list[str]]:
-        """One row per controller; ``paper`` holds the paper's value per controller ("~" if ``approx``)."""
+        """One row per controller, titled :data:`TITLES` ``[key]``; ``paper`` holds the paper's value per
+        controller ("~" if ``approx``)."""
+        label = TITLES[key][0].format(**setup)
         rows = []
         for i, name in enumerate(CONTROLLERS):
             ours = m[name][key]
@@ -415,21 +436,19 @@ def tables(res: Results) -> list[Table]:
         return rows
 
     sim_rows: list[list[str]] = []
-    sim_rows += rows_for("Settling time, 3 axes (s)", "settling_s", seconds, ps["settling_s"], 2)
-    sim_rows += rows_for("Settling time, roll only (s)", "settling_roll_s", seconds, ps["settling_s"], 2)
-    sim_rows += rows_for("Max. roll overshoot (%)", "overshoot_roll_pct", lambda v: f"{v:.1f}",
+    sim_rows += rows_for("settling_s", seconds, ps["settling_s"], 2)
+    sim_rows += rows_for("settling_roll_s", seconds, ps["settling_s"], 2)
+    sim_rows += rows_for("overshoot_roll_pct", lambda v: f"{v:.1f}",
                          ps["overshoot_roll_pct"], 1)
-    sim_rows += rows_for("Saturation occurrence", "saturation_intervals",
-                         lambda v: "", ps["saturation"], None)
+    sim_rows += rows_for("saturation_intervals", lambda v: "", ps["saturation"], None)
     for row, name in zip(sim_rows[-3:], CONTROLLERS):
         row[3] = _saturation_summary(m[name])
-    sim_rows += rows_for("Saturated time (%)", "saturation_pct", lambda v: f"{v:.2f}", None, None)
-    sim_rows += rows_for(f"Saturation only in first {setup['initial_transient_s']:g} s", "saturation_initial_transient_only",
-                         lambda v: "yes" if v else "no", None, None)
-    sim_rows += rows_for("Peak commanded torque / tau_bar", "peak_torque_ratio", lambda v: f"{v:.2f}", None, None)
-    sim_rows += rows_for("Steady-state RMS, roll (rad)", "ss_rms_roll_rad", _rad,
+    sim_rows += rows_for("saturation_pct", lambda v: f"{v:.2f}", None, None)
+    sim_rows += rows_for("saturation_initial_transient_only", lambda v: "yes" if v else "no", None, None)
+    sim_rows += rows_for("peak_torque_ratio", lambda v: f"{v:.2f}", None, None)
+    sim_rows += rows_for("ss_rms_roll_rad", _rad,
                          ps["ss_rms_roll_rad"], 4, approx=False)
-    sim_rows += rows_for("Steady-state RMS, 3 axes (rad)", "ss_rms_rad", _rad, None, None)
+    sim_rows += rows_for("ss_rms_rad", _rad, None, None)
     sim = Table(
         f"Paper 000, simulation table: scenario '{MAIN_SCENARIO}', seed {SEED}",
         ["Metric", "Method", "Paper", "Ours", "Ours - paper (rel.)"],
@@ -484,19 +503,17 @@ def tables(res: Results) -> list[Table]:
                "paper's simulation-table gain, for reference."],
     )
 
-    step_rows = []
-    for name in CONTROLLERS:
-        s = res.step[name]
-        step_rows.append([LABELS[name], seconds(s["settling_s"]), seconds(s["settling_roll_s"]),
-                          f"{s['overshoot_roll_pct']:.1f}", _rad(s["max_error_after_t0_rad"]),
-                          f"{s['saturation_pct']:.2f}", str(s["saturation_intervals"]),
-                          f"{s['peak_torque_ratio']:.2f}", f"{s['input_tv_Nm']:.2f}",
-                          _rad(s["ss_rms_roll_rad"])])
+    step_columns: list[tuple[str, Callable[[Any], str]]] = [
+        ("settling_s", seconds), ("settling_roll_s", seconds), ("overshoot_roll_pct", lambda v: f"{v:.1f}"),
+        ("max_error_after_t0_rad", _rad), ("saturation_pct", lambda v: f"{v:.2f}"),
+        ("saturation_intervals", lambda v: f"{v:.0f}"), ("peak_torque_ratio", lambda v: f"{v:.2f}"),
+        ("input_tv_Nm", lambda v: f"{v:.2f}"), ("ss_rms_roll_rad", _rad),
+    ]
+    step_rows = [[LABELS[name]] + [fmt(res.step[name][key]) for key, fmt in step_columns] for name in CONTROLLERS]
     step = Table(
         f"Paper 000, platform-test analogue: scenario '{STEP_SCENARIO}' (roll step of "
         f"{get_scenario(STEP_SCENARIO).reference.scale()[0]:g} rad at t0 = {setup['step_time_s']:g} s)",
-        ["Method", "Settling 3 axes (s)", "Settling roll (s)", "Overshoot (%)", "Max error (rad)",
-         "Saturated (%)", "Sat. intervals", "Peak torque / tau_bar", "Input TV (N m)", "SS RMS roll (rad)"],
+        ["Method"] + [TITLES[key][1] for key, _ in step_columns],
         step_rows,
         notes=["Settling and overshoot counted from t0; max error and input total variation (TV) over t >= t0. "
                "The paper reports this experiment only qualitatively (claims below).",
@@ -504,7 +521,8 @@ def tables(res: Results) -> list[Table]:
     )
     reading = Table(
         f"Paper 000, reading of the control laws: scenario '{MAIN_SCENARIO}'",
-        ["Control laws", "Settling 3 axes (s)", "Overshoot (%)", "SS RMS roll (rad)", "Paper SS RMS (rad)"],
+        ["Control laws"] + [TITLES[key][1] for key in ("settling_s", "overshoot_roll_pct", "ss_rms_roll_rad")]
+        + ["Paper SS RMS (rad)"],
         [[label, seconds(r["settling_s"]), f"{r['overshoot_roll_pct']:.1f}", _rad(r["ss_rms_roll_rad"]),
           _rad(ps["ss_rms_roll_rad"]["paper"])]
          for label, r in (("ours (d_i linear gains, as the paper's Lyapunov bound needs)", m["paper"]),

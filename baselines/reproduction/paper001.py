@@ -192,7 +192,7 @@ def tracking_metrics(tr: Trajectory, scenario: FixedWingScenario, band: float) -
         "peak_after_5s_deg": {a: float(np.rad2deg(env[f"peak_{a}_rad"])) for a in AXES},
         "settling_before_gust_s": settle,
         "recovery_after_gust_s": recovery,
-        "input_limit_pct": env["saturation_pct"],
+        "saturation_pct": env["saturation_pct"],
         "max_command_over_limit": float(np.max(np.abs(tr["commanded_input"]) / limit)),
         "output_saturated_pct": dict(zip(AXES, (100.0 * tr["output_saturated"].mean(axis=0)).tolist())),
     }
@@ -307,7 +307,7 @@ def _claims(res: dict[str, Any], expert: str, s: Settings) -> list[dict[str, Any
         claim("the fault observer estimates the sensor faults (error < 50 % of the fault, ours)",
               "bounded, slightly larger errors", f"error / fault RMS = {_fmt3(fr)}", all(v < 0.5 for v in fr.values())),
         claim("control inputs stay within the saturation limits", "smooth, within limits",
-              f"time at a limit {p['input_limit_pct']:.1f} %, max |tau| / u_bar_2 = {p['max_command_over_limit']:.2f}",
+              f"time at a limit {p['saturation_pct']:.1f} %, max |tau| / u_bar_2 = {p['max_command_over_limit']:.2f}",
               p["max_command_over_limit"] <= 1.0),
         claim(f"the attitude settles within {PAPER_CONVERGENCE_S:g} s", "within 5 s (sideslip overshoot)",
               f"{seconds(p['settling_before_gust_s'])} s (band {s.band_deg:g} deg)",
@@ -330,9 +330,9 @@ def _windup_claim(res: dict[str, Any], s: Settings) -> dict[str, Any]:
     if on["terminated"] or off["terminated"]:
         return claim(text, "anti-windup capability", "a run terminated", False)
     return claim(text, "anti-windup capability",
-                 f"{on['input_limit_pct']:.1f} % vs {off['input_limit_pct']:.1f} % without; RMSE "
+                 f"{on['saturation_pct']:.1f} % vs {off['saturation_pct']:.1f} % without; RMSE "
                  f"{_fmt3(on['rmse_deg'])} vs {_fmt3(off['rmse_deg'])} deg",
-                 lower(on["input_limit_pct"], off["input_limit_pct"], s.tie))
+                 lower(on["saturation_pct"], off["saturation_pct"], s.tie))
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -350,7 +350,7 @@ def tables(res: dict[str, Any]) -> list[Table]:
                 continue
             rows.append([LABELS[k], _fmt3(m["rmse_deg"]), _fmt3(m["peak_after_5s_deg"]),
                          seconds(m["settling_before_gust_s"]), seconds(m["recovery_after_gust_s"]),
-                         f"{m['input_limit_pct']:.1f}", f"{m['max_command_over_limit']:.2f}",
+                         f"{m['saturation_pct']:.1f}", f"{m['max_command_over_limit']:.2f}",
                          _fmt3(m["output_saturated_pct"], 1)])
         out.append(Table(f"Scenario {name}: tracking (alpha / beta / mu)",
                          ["controller", "RMSE (deg)", "peak |e| t >= 5 s (deg)", "settling before the gust (s)",
@@ -412,10 +412,10 @@ def discussion(res: dict[str, Any]) -> str:
     crashed = [f"{LABELS[k]} ({v['termination']})" for k, v in
                ((k, res["runs"]["paper-tight-output"][k]) for k in ("backstepping", "pid")) if v["termination"]]
     w_on, w_off = tr["paper-250Nm"]["paper"], tr["paper-250Nm"]["paper-no-aux"]
-    windup = (f"{w_on['input_limit_pct']:.1f} % of the time at the limit against {w_off['input_limit_pct']:.1f} % "
+    windup = (f"{w_on['saturation_pct']:.1f} % of the time at the limit against {w_off['saturation_pct']:.1f} % "
               f"without it, at the price of a sideslip RMSE of {w_on['rmse_deg']['beta']:.2f} against "
               f"{w_off['rmse_deg']['beta']:.2f} deg") if not (w_on["terminated"] or w_off["terminated"]) else "a run terminated"
-    sat_pct = ", ".join(f"{LABELS[k]} {v['input_limit_pct']:.1f} %" for k, v in tr["paper"].items() if not v["terminated"])
+    sat_pct = ", ".join(f"{LABELS[k]} {v['saturation_pct']:.1f} %" for k, v in tr["paper"].items() if not v["terminated"])
     clip_k10 = p.get("output_saturated_pct", {})
     clip_k1 = k1.get("output_saturated_pct", {})
     return f"""

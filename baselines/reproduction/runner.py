@@ -3,9 +3,9 @@ every batch of every paper in parallel processes.
 
 - :class:`Group`: one controller (a factory and its keyword arguments) on one or more seeds of a scenario:
   what a reproduction asks for. :func:`group` builds one.
-- :func:`simulate`: the groups of one scenario as one batch of the env's vector env (its ``make_batch``, so
-  copy i is the single env after ``reset(seed=seeds[i])``), each group's controller acting on its own copies;
-  one trajectory per copy in the layout of :func:`uavgym.rollout.rollout`.
+- :func:`simulate`: the groups of one scenario as one batch of the env's vector env (copy i is the single
+  env after ``reset(seed=seeds[i])``), each group's controller acting on its own copies, through
+  :func:`uavgym.rollout.rollout_batch`: one trajectory per copy.
 - :class:`Task`: any other piece of work (a function and its arguments), e.g. a bisection that needs the
   result of one run to choose the next.
 - :class:`Plan` and :func:`execute`: every group and task of every paper, identical groups run once, groups
@@ -24,19 +24,16 @@ import pickle
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import gymnasium as gym
-import numpy as np
-from gymnasium.envs.registration import load_env_creator
-from gymnasium.utils import seeding
 
 import uavgym  # noqa: F401  (registers the env ids)
-from uavgym.control import Measurement
+from uavgym.rollout import rollout_batch
 
 Trajectory = dict[str, Any]
-"""One copy's episode: :func:`uavgym.rollout.rollout`'s layout (see :func:`simulate`)."""
+"""One copy's episode, as :func:`uavgym.rollout.rollout_batch` records it."""
 
 
 @dataclass(frozen=True)
@@ -49,10 +46,9 @@ class Group:
     :param kwargs: its keyword arguments, as sorted ``(name, value)`` pairs
     :param seeds: one copy per seed, seeded like ``env.reset(seed=s)``
     :param record: controller attributes recorded after every ``act`` (``disturbance_estimate`` is stored
-        as ``estimate`` with ``estimate_time``, as :func:`uavgym.rollout.rollout` does)
-    :param env_actions: pass the command through the env's float32 action space, exactly as
-        :func:`uavgym.rollout.rollout` and ``env.step`` do (otherwise the physical command goes to the batch
-        as it is)
+        as ``estimate`` with ``estimate_time``; :func:`uavgym.rollout.rollout_batch`)
+    :param env_actions: pass the command through the env's float32 action space, exactly as ``env.step``
+        does (otherwise the physical command goes to the batch as it is)
     :param env_kwargs: further keyword arguments of ``gym.make`` (e.g. ``params``), as sorted pairs
     """
 
@@ -96,88 +92,19 @@ def group(env_id: str, scenario: Any, factory: Callable[..., Any], seeds: Sequen
                  tuple(record), env_actions, tuple(sorted((env_kwargs or {}).items())))
 
 
-_MEASUREMENT_FIELDS = tuple(f.name for f in fields(Measurement))
-
-
-def _rows(m: Measurement, rows: slice) -> Measurement:
-    return Measurement(**{name: getattr(m, name)[rows] for name in _MEASUREMENT_FIELDS})
-
-
 def simulate(groups: Sequence[Group]) -> list[list[Trajectory]]:
-    """Run ``groups`` (one scenario, one action path) as one batch; per group, one trajectory per seed.
-
-    A trajectory holds ``time`` (K+1,) and every truth key of the batch (its ``truth()`` at reset, then
-    the step info's values), with the reset sample first; ``commanded_input`` (the controller's output) and
-    every key the step info adds (``applied_input``, ``saturated``: the env's mask, ...) per control period
-    (K, ...); each recorded controller attribute per period; ``termination`` (the env's reason text, or None) and ``steps`` (K).
-    A copy that terminates is cut there (its later steps, which the batch still computes, are dropped).
-    """
+    """Run ``groups`` (one scenario, one action path) as one batch of the env's vector env, each group's
+    controller on its own copies: :func:`uavgym.rollout.rollout_batch` (its records: one trajectory per seed,
+    with the group's ``record`` attributes; the physical command as it is unless ``env_actions``)."""
     first = groups[0]
     if any(g.batch_key() != first.batch_key() for g in groups):
         raise ValueError("simulate: every group of one batch must have the same env, scenario and action path")
-    single = gym.make(first.env_id, scenario=first.scenario, **dict(first.env_kwargs)).unwrapped
-    vector_env = load_env_creator(gym.spec(first.env_id).vector_entry_point)
-    seeds = [s for g in groups for s in g.seeds]
-    n = len(seeds)
-    batch = vector_env.make_batch(single, n)
-    spec = batch.spec
-    batch.reset([seeding.np_random(s)[0] for s in seeds], list(range(n)))
-    controllers, rows, start = [], [], 0
-    for g in groups:
-        c = g.factory(spec, len(g.seeds), **dict(g.kwargs))
-        c.reset(seed=g.seeds[0])
-        controllers.append(c)
-        rows.append(slice(start, start + len(g.seeds)))
-        start += len(g.seeds)
-    whole = len(groups) == 1
-    samples = {k: [np.asarray(v)] for k, v in batch.truth().items()}
-    per_step: dict[str, list[np.ndarray]] = {"applied_input": [], "commanded_input": [], "saturated": []}
-    attributes = {(i, a): [] for i, g in enumerate(groups) for a in g.record}
-    ended = np.full(n, -1)
-    codes = np.zeros(n, dtype=int)
-    K = first.scenario.num_steps
-    with np.errstate(all="ignore"):
-        for k in range(K):
-            m = batch.measurement()
-            u = np.concatenate([c.act(m if whole else _rows(m, r)) for c, r in zip(controllers, rows)])
-            for (i, a), store in attributes.items():
-                store.append(np.array(getattr(controllers[i], a)))
-            if first.env_actions:
-                action = np.clip(spec.normalize(u), -1.0, 1.0).astype(np.float32).astype(np.float64)
-                command = spec.denormalize(np.minimum(np.maximum(action, -1.0), 1.0))
-            else:
-                command = u
-            _, code, _, info = batch.step(command)
-            for key in samples:
-                samples[key].append(info[key])
-            for key in info.keys() - samples.keys() - per_step.keys():  # the step-only keys (e.g. delayed_input)
-                per_step[key] = []
-            for key, store in per_step.items():
-                store.append(u if key == "commanded_input" else info[key])
-            new = (code > 0) & (ended < 0)
-            ended[new], codes[new] = k + 1, code[new]
-            if np.all(ended >= 0):
-                break
-    stacked = {key: np.stack(v, axis=1) for key, v in samples.items()}
-    steps = {key: np.stack(v, axis=1) for key, v in per_step.items()}
-    out: list[list[Trajectory]] = []
-    for i, (g, r) in enumerate(zip(groups, rows)):
-        mine = {a: np.stack(attributes[(i, a)], axis=1) for a in g.record}
-        trajectories = []
-        for j, copy in enumerate(range(r.start, r.stop)):
-            last = int(ended[copy]) if ended[copy] >= 0 else stacked["time"].shape[1] - 1
-            tr: Trajectory = {key: v[copy, : last + 1] for key, v in stacked.items()}
-            tr.update({key: v[copy, :last] for key, v in steps.items()})
-            for a, v in mine.items():
-                if a == "disturbance_estimate":
-                    tr["estimate"], tr["estimate_time"] = v[j, :last], tr["time"][:last]
-                else:
-                    tr[a] = v[j, :last]
-            tr["termination"] = single.termination_reasons[int(codes[copy])] if ended[copy] >= 0 else None
-            tr["steps"] = last
-            trajectories.append(tr)
-        out.append(trajectories)
-    single.close()
+    envs = gym.make_vec(first.env_id, num_envs=sum(len(g.seeds) for g in groups),
+                        vectorization_mode="vector_entry_point", scenario=first.scenario, **dict(first.env_kwargs))
+    controllers = [g.factory(envs.control_spec, len(g.seeds), **dict(g.kwargs)) for g in groups]
+    out = rollout_batch(envs, controllers, [g.seeds for g in groups], record=[g.record for g in groups],
+                        exact_inputs=not first.env_actions)
+    envs.close()
     return out
 
 
