@@ -16,11 +16,11 @@ EXPERTS: dict[str, dict[str, str]] = {
         "pid": "baselines.quadrotor_attitude:CascadedPID",
     },
     "uavgym/QuadrotorTrajectory-v0": {
-        "paper": "baselines.quadrotor_6dof:NPBSSM",
-        "itbssm": "baselines.quadrotor_6dof:ITBSSM",
-        "abs": "baselines.quadrotor_6dof:ABS",
-        "evbssm": "baselines.quadrotor_6dof:EVBSSM",
-        "clbs": "baselines.quadrotor_6dof:CLBS",
+        "paper": "baselines.quadrotor_6dof.npbssm:NPBSSM",
+        "itbssm": "baselines.quadrotor_6dof.rivals:ITBSSM",
+        "abs": "baselines.quadrotor_6dof.rivals:ABS",
+        "evbssm": "baselines.quadrotor_6dof.rivals:EVBSSM",
+        "clbs": "baselines.quadrotor_6dof.rivals:CLBS",
     },
     "uavgym/QuadrotorDelay-v0": {
         "paper": "baselines.quadrotor_delay:PredictorUDE",

@@ -199,7 +199,8 @@ def test_loading_twice_gives_identical_actions(trained):
 
 
 def test_two_runs_with_the_same_folder_name_are_two_rows(trained, tmp_path):
-    from uavgym.evaluation import evaluate, resolve_controllers
+    from harness.controllers import resolve_controllers
+    from uavgym.evaluation import evaluate
 
     run_dir, _ = trained
     for parent in ("a", "b"):
@@ -212,7 +213,8 @@ def test_two_runs_with_the_same_folder_name_are_two_rows(trained, tmp_path):
 
 
 def test_trained_model_is_evaluated_like_an_expert(trained):
-    from uavgym.evaluation import evaluate, resolve_controllers
+    from harness.controllers import resolve_controllers
+    from uavgym.evaluation import evaluate
 
     run_dir, _ = trained
     controllers = resolve_controllers(ENV_ID, ["paper", str(run_dir)])

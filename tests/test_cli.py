@@ -15,10 +15,11 @@ import pytest
 
 import uavgym
 from agents.config import RunConfig
-from uavgym.cli import catalogue
-from uavgym.cli import main as uavgym_main
-from uavgym.evaluation import controller_labels, metric_title, resolve_controllers
-from uavgym.evaluation import main as evaluate_main
+from harness.cli import catalogue
+from harness.cli import main as uavgym_main
+from harness.controllers import controller_labels, resolve_controllers
+from harness.evaluate import main as evaluate_main
+from uavgym.evaluation import metric_title
 from uavgym.scenarios import quadrotor_attitude, scenario_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,7 +35,7 @@ def run(code: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
 def namespace(**change) -> argparse.Namespace:
     """``uavgym evaluate``'s arguments: one seed of the paper's expert, no files, no progress."""
     ns = dict(env=ENV_ID, scenario=None, perturb=None, controllers=["paper"], reference=None, seeds=1,
-              seed_start=1000, out=None, plot=None, no_progress=True)
+              seed_start=1000, jobs=1, out=None, plot=None, no_progress=True)
     return argparse.Namespace(**{**ns, **change})
 
 
@@ -243,7 +244,7 @@ def test_without_torch_training_and_loading_say_which_extra_to_install(run_dir):
         import sys
         sys.modules["torch"] = None  # as if torch were not installed
         import gymnasium as gym, uavgym
-        from uavgym.cli import main
+        from harness.cli import main
         gym.make("uavgym/QuadrotorAttitude-Residual-v0").reset(seed=0)  # the envs need no torch
         print("train", main(["train", "--timesteps", "10"]))
         print("evaluate", main(["evaluate", "--controllers", "paper", {str(run_dir)!r}, "--seeds", "1"]))
@@ -261,7 +262,7 @@ def test_without_matplotlib_plot_says_which_extra_to_install(tmp_path):
     code = textwrap.dedent(f"""
         import sys
         sys.modules["matplotlib"] = None
-        from uavgym.cli import main
+        from harness.cli import main
         print(main(["evaluate", "--controllers", "paper", "--seeds", "1", "--plot", {str(tmp_path / 'p')!r}]))
     """)
     proc = run(code)
@@ -287,7 +288,7 @@ def test_core_dependencies_are_light_and_extras_hold_the_rest():
     assert names(extras["sweep"]) == {"ray"}
     assert "pytest>=7" in extras["dev"] and "uavgym[rl,plots,sweep]" in extras["dev"]
     assert "torch>=2.6" in extras["rl"]
-    assert project["scripts"]["uavgym"] == "uavgym.cli:main"
+    assert project["scripts"]["uavgym"] == "harness.cli:main"
 
 
 def test_outputs_are_ignored_by_git():

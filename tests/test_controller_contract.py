@@ -1,7 +1,8 @@
 """The contract every model-based controller in :data:`baselines.EXPERTS` meets, for every plant: it is
 batch-first (copy i of an N-copy controller is the single controller on copy i's measurements), and a copy
 restarts, alone, when ``reset(mask=...)`` names it or when its measurement says ``first``
-(:class:`uavgym.control.Restarts`)."""
+(:class:`uavgym.control.Restarts`). Every ``"module:Class"`` string naming a controller (the experts, the
+residual ids' experts) names the module that defines it."""
 
 import gymnasium as gym
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 
 import uavgym  # noqa: F401  (registers the ids)
 from baselines import EXPERTS, make_controller
-from uavgym.control import Measurement
+from uavgym.control import Measurement, resolve
 
 EVERY_CONTROLLER = [(env_id, name) for env_id, table in EXPERTS.items() for name in table]
 RESTART_AT = 12
@@ -79,3 +80,13 @@ def test_first_flag_restarts_a_copy_like_reset(env_id, name):
     differ = _restart_run(env_id, name, by="first")
     if name == "paper":
         assert differ
+
+
+RESIDUAL_EXPERTS = [spec.kwargs["expert"] for spec in gym.registry.values() if "expert" in spec.kwargs]
+
+
+@pytest.mark.parametrize("target", [t for table in EXPERTS.values() for t in table.values()] + RESIDUAL_EXPERTS)
+def test_every_module_class_string_names_the_module_that_defines_the_class(target):
+    module, name = target.split(":")
+    cls = resolve(target)
+    assert isinstance(cls, type) and (cls.__module__, cls.__qualname__) == (module, name)

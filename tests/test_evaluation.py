@@ -15,7 +15,9 @@ from scipy.stats import t as student_t
 
 import uavgym  # noqa: F401
 from baselines.quadrotor_attitude import CascadedPID, FiniteTimeBackstepping
-from uavgym.evaluation import EvaluationResult, evaluate, main, paired_difference, resolve_controllers
+from harness.controllers import resolve_controllers
+from harness.evaluate import main
+from uavgym.evaluation import EvaluationResult, evaluate, paired_difference
 
 ENV_ID = "uavgym/QuadrotorAttitude-v0"
 ROOT = Path(__file__).resolve().parents[1]
@@ -287,6 +289,51 @@ def test_evaluate_refuses_bad_arguments():
         evaluate(ENV_ID, {})
     with pytest.raises(ValueError, match="seed"):
         evaluate(ENV_ID, {"paper": FiniteTimeBackstepping}, seeds=[])
+    for jobs in (0, 1.5, True):
+        with pytest.raises(ValueError, match=f"jobs must be a positive integer, got {jobs!r}"):
+            evaluate(ENV_ID, {"paper": FiniteTimeBackstepping}, jobs=jobs)
+
+
+# ---------------------------------------------------------------- worker processes
+
+
+def test_workers_give_exactly_the_numbers_and_episodes_of_one_process(result):
+    """Two workers (paper and blind in one, pid in the other) against the one-process fixture, to the bit;
+    the progress is the slowest worker's and reaches the full episode."""
+    calls = []
+    controllers = {"paper": FiniteTimeBackstepping, "blind": Blind, "pid": CascadedPID}
+    split = evaluate(ENV_ID, controllers, scenario="randomized", seeds=SEEDS, keep_trajectories=True, jobs=2,
+                     progress=lambda done, total: calls.append((done, total)))
+    assert split.controllers == result.controllers and split.metrics == result.metrics
+    for c in result.controllers:
+        for m in result.metrics:
+            assert np.array_equal(split.values[c][m], result.values[c][m], equal_nan=True), (c, m)
+        for one, other in zip(result.trajectories[c], split.trajectories[c], strict=True):
+            assert one.keys() == other.keys()
+            for key, value in one.items():
+                assert np.array_equal(np.asarray(value), np.asarray(other[key])), (c, key)
+    total = calls[-1][1]
+    assert calls[-1] == (total, total) and [d for d, _ in calls] == sorted(d for d, _ in calls)
+
+
+def test_more_jobs_than_controllers_is_one_worker_each():
+    controllers = {"paper": FiniteTimeBackstepping, "pid": CascadedPID}
+    one = evaluate(ENV_ID, controllers, scenario="nominal", seeds=[5])
+    many = evaluate(ENV_ID, controllers, scenario="nominal", seeds=[5], jobs=8)
+    assert all(np.array_equal(one.values[c][m], many.values[c][m], equal_nan=True)
+               for c in one.controllers for m in one.metrics)
+
+
+class Broken:
+    """A controller that cannot be built."""
+
+    def __init__(self, spec, num_envs=1):
+        raise ArithmeticError("this controller cannot be built")
+
+
+def test_a_worker_error_is_raised_in_the_caller():
+    with pytest.raises(ArithmeticError, match="cannot be built"):
+        evaluate(ENV_ID, {"paper": FiniteTimeBackstepping, "broken": Broken}, seeds=[0], jobs=2)
 
 
 def test_unknown_controller_name_lists_the_available_ones():
@@ -303,6 +350,7 @@ def test_unknown_controller_name_lists_the_available_ones():
         ({"controllers": ["runs/missing"]}, "run directory 'runs/missing' does not exist"),
         ({"seeds": 0}, "--seeds must be >= 1, got 0"),
         ({"seed_start": -1}, "--seed-start must be >= 0, got -1"),
+        ({"jobs": 0}, "--jobs must be >= 1, got 0"),
         ({"env": "nope/Nothing-v0"}, "unknown env id 'nope/Nothing-v0'"),
         ({"scenario": "nope"}, "unknown scenario 'nope' for QuadrotorAttitude; available: nominal, paper, paper-step, randomized"),
         ({"perturb": ["mass+30", "nope"]}, "unknown perturbation 'nope'; valid: mass+30, mass-30, step-disturbance"),
@@ -311,7 +359,7 @@ def test_unknown_controller_name_lists_the_available_ones():
 )
 def test_main_refuses_bad_arguments_in_one_line_with_status_2(change, message, capsys):
     ns = argparse.Namespace(env=ENV_ID, scenario="paper", perturb=None, controllers=["paper"], reference=None,
-                            seeds=1, seed_start=1000, out=None, plot=None, no_progress=True)
+                            seeds=1, seed_start=1000, jobs=1, out=None, plot=None, no_progress=True)
     assert main(argparse.Namespace(**{**vars(ns), **change})) == 2
     out, err = capsys.readouterr()
     assert out == "" and err.startswith(f"uavgym evaluate: error: {message}") and err.count("\n") == 1
@@ -322,8 +370,8 @@ def test_main_refuses_bad_arguments_in_one_line_with_status_2(change, message, c
 
 def test_cli_evaluate_writes_tables_and_plots(tmp_path):
     out, plots = tmp_path / "tables", tmp_path / "plots"
-    cmd = [sys.executable, "-m", "uavgym.cli", "evaluate", "--seeds", "2", "--controllers", "paper", "pid",
-           "--out", str(out), "--plot", str(plots)]
+    cmd = [sys.executable, "-m", "harness", "evaluate", "--seeds", "2", "--controllers", "paper", "pid",
+           "--out", str(out), "--plot", str(plots), "--jobs", "2"]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, env=subprocess_env(), timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "| paper |" in proc.stdout and "| pid |" in proc.stdout and "Change against `paper`" in proc.stdout
@@ -339,10 +387,11 @@ def test_cli_evaluate_writes_tables_and_plots(tmp_path):
 def test_evaluating_experts_does_not_import_torch():
     code = (
         "import argparse, sys\n"
-        "from uavgym.evaluation import main\n"
+        "from harness.evaluate import main\n"
         "before = 'torch' in sys.modules\n"
         f"ns = argparse.Namespace(env={ENV_ID!r}, scenario='paper', perturb=None, controllers=['paper', 'pid'],\n"
-        "                        reference=None, seeds=1, seed_start=1000, out=None, plot=None, no_progress=True)\n"
+        "                        reference=None, seeds=1, seed_start=1000, jobs=1, out=None, plot=None,\n"
+        "                        no_progress=True)\n"
         "rc = main(ns)\n"
         "heavy = [m for m in ('torch', 'stable_baselines3', 'agents') if m in sys.modules]\n"
         "print('RESULT', before, rc, ','.join(heavy) or 'none')\n"

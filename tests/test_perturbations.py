@@ -371,7 +371,7 @@ def test_evaluate_under_a_perturbation_is_paired_against_the_same_perturbed_seed
 
 def test_cli_perturbations_one_table_each_and_bad_names_in_one_line(tmp_path):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])))
-    head = [sys.executable, "-m", "uavgym.cli", "evaluate", "--env", "uavgym/SlungLoad-v0", "--controllers", "paper",
+    head = [sys.executable, "-m", "harness", "evaluate", "--env", "uavgym/SlungLoad-v0", "--controllers", "paper",
             "pid", "--seeds", "1"]
     cmd = head + ["--perturb", "mass+30", "step-disturbance", "--out", str(tmp_path)]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)

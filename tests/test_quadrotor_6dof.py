@@ -8,14 +8,8 @@ import pytest
 
 import uavgym  # noqa: F401  (registers the env ids)
 from baselines import controller_names, make_controller
-from baselines.quadrotor_6dof import (
-    NPBSSM,
-    NPBSSMGains,
-    ObserverGains,
-    allocate_thrusts,
-    attitude_from_virtual,
-    virtual_from_attitude,
-)
+from baselines.quadrotor_6dof.dual_loop import allocate_thrusts, attitude_from_virtual, virtual_from_attitude
+from baselines.quadrotor_6dof.npbssm import NPBSSM, NPBSSMGains, ObserverGains
 from uavgym import metrics
 from uavgym.control import Controller
 from uavgym.angles import wrap_angle

@@ -181,7 +181,7 @@ def poison_everything(source, target, marker):
 
 
 def test_payloads_everywhere_but_the_weights_are_ignored_by_load_and_evaluate(runs, tmp_path, capsys):
-    from uavgym.cli import main
+    from harness.cli import main
 
     marker = tmp_path / "ran"
     run_dir = poison_everything(runs["sac"], tmp_path / "poisoned", marker)
@@ -205,7 +205,7 @@ def test_payloads_everywhere_but_the_weights_are_ignored_by_load_and_evaluate(ru
     ],
 )
 def test_a_policy_pth_that_is_not_a_tensor_dict_is_refused(runs, tmp_path, make_weights, capsys):
-    from uavgym.cli import main
+    from harness.cli import main
 
     marker = tmp_path / "ran"
     run_dir = copy_run(runs["sac"], tmp_path / "bad", {"policy.pth": make_weights(marker)})
@@ -269,7 +269,7 @@ def test_model_zip_that_is_not_a_zip_or_has_no_weights_is_refused(runs, tmp_path
     ],
 )
 def test_a_config_naming_an_unknown_algorithm_or_architecture_is_refused(runs, tmp_path, change, match, capsys):
-    from uavgym.cli import main
+    from harness.cli import main
 
     run_dir = tmp_path / "run"
     shutil.copytree(runs["sac"], run_dir)

@@ -62,7 +62,7 @@ _register(
     vector_entry_point="uavgym.vector.residual:make_residual_vector_env",
     kwargs={
         "env_id": "uavgym/QuadrotorTrajectory-v0",
-        "expert": "baselines.quadrotor_6dof:NPBSSM",
+        "expert": "baselines.quadrotor_6dof.npbssm:NPBSSM",
     },
 )
 

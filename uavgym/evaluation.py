@@ -4,26 +4,30 @@ Every controller sees the same seeds, so the same initial states, disturbances a
 change of a metric against the reference controller is computed per seed and summarised by its mean and
 a Student-t confidence interval over seeds (a paired comparison). Every controller on every seed runs at
 once, as the copies of the plant's native vector env (:func:`uavgym.rollout.rollout_batch`: the same
-records as one episode per seed). A held-out perturbation (:mod:`uavgym.perturbations`) may be applied on top of the
-scenario. ``uavgym evaluate`` is the CLI.
+records as one episode per seed), or the controllers in blocks over worker processes (``jobs``). A held-out
+perturbation (:mod:`uavgym.perturbations`) may be applied on top of the scenario. ``uavgym evaluate``
+(:mod:`harness.evaluate`) is the command line over it.
 """
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
+import multiprocessing
 import sys
+import traceback
 from dataclasses import dataclass, field
+from functools import partial
+from multiprocessing.connection import Connection, wait
 from pathlib import Path
-from typing import Any, Callable, Collection, Mapping, Sequence, TextIO
+from typing import Any, Callable, Mapping, Sequence, TextIO
 
 import gymnasium as gym
 import numpy as np
 
 from uavgym.control import ControllerFactory
-from uavgym.perturbations import PERTURBATIONS, check_perturbation, perturb
+from uavgym.perturbations import perturb
 from uavgym.rollout import rollout_batch
 
 
@@ -199,12 +203,17 @@ def evaluate(
     env_kwargs: Mapping[str, Any] | None = None,
     perturbation: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    jobs: int = 1,
 ) -> EvaluationResult:
     """Run each controller for one episode per seed and compute the env's episode metrics.
 
     Every controller on every seed runs in one batch of the env's native vector env (controller ``j`` on
     seed ``seeds[i]`` is copy ``j len(seeds) + i``, autoreset off; :func:`uavgym.rollout.rollout_batch`),
-    which records exactly what one episode per seed of the single env records.
+    which records exactly what one episode per seed of the single env records. With ``jobs > 1`` the
+    controllers are split, in their order, into ``min(jobs, len(controllers))`` blocks of sizes differing by
+    at most one, and each block runs as such a batch in its own worker process (forked from this one, so
+    the factories need not be picklable); since every copy's arithmetic is row-wise, the numbers are the
+    same as with ``jobs=1``.
 
     :param env_id: a plain uavgym env id
     :param controllers: name -> factory ``(spec, num_envs) -> Controller``
@@ -215,7 +224,10 @@ def evaluate(
     :param env_kwargs: extra env arguments (``reward``, ``params``, ...)
     :param perturbation: a held-out perturbation (:data:`uavgym.perturbations.PERTURBATIONS`) applied on
         top of the scenario, or None
-    :param progress: called after every step of the batch with (steps done, steps of a full episode)
+    :param progress: called after every step of the batch with (steps done, steps of a full episode); with
+        workers, the steps done by the slowest
+    :param jobs: worker processes (1: everything in this process; more needs the ``fork`` start method of
+        Linux and macOS)
     """
     if not controllers:
         raise ValueError("no controllers to evaluate")
@@ -225,9 +237,48 @@ def evaluate(
     reference = reference or next(iter(controllers))
     if reference not in controllers:
         raise ValueError(f"reference {reference!r} is not among the controllers {list(controllers)}")
+    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or jobs < 1:
+        raise ValueError(f"jobs must be a positive integer, got {jobs!r}")
+    if jobs > 1 and "fork" not in multiprocessing.get_all_start_methods():
+        raise ValueError("jobs > 1 needs the 'fork' start method, which this platform lacks; use jobs=1")
     base = scenario_of(env_id, scenario, env_kwargs)
     kwargs = dict(env_kwargs or {}, scenario=base if perturbation is None else perturb(base, perturbation))
     env = gym.make(env_id, **kwargs).unwrapped  # its episode_metrics and headline metric
+    blocks = [partial(_run_block, env, env_id, kwargs, block, seeds, keep_trajectories)
+              for block in _split(controllers, int(jobs))]
+    parts = [blocks[0](progress)] if len(blocks) == 1 else _in_forked_processes(blocks, progress)
+    values: dict[str, dict[str, list[float]]] = {}
+    trajectories: dict[str, list[dict[str, Any]]] = {}
+    for block_values, block_trajectories in parts:
+        values.update(block_values)
+        trajectories.update(block_trajectories)
+    names: list[str] = []
+    for mv in values.values():
+        names += [m for m in mv if m not in names]
+    nan = [float("nan")] * len(seeds)
+    arrays = {c: {m: np.asarray(mv.get(m, nan)) for m in names} for c, mv in values.items()}
+    return EvaluationResult(env_id, base.name, seeds, reference, arrays, trajectories, perturbation,
+                            getattr(env, "headline_metric", None))
+
+
+BlockResult = tuple[dict[str, dict[str, list[float]]], dict[str, list[dict[str, Any]]]]
+"""What one batch of controllers gives: per controller, each metric's values over the seeds, and (when
+kept) the recorded episodes."""
+
+
+def _split(controllers: Mapping[str, ControllerFactory], jobs: int) -> list[dict[str, ControllerFactory]]:
+    """The controllers in ``min(jobs, len(controllers))`` consecutive blocks, sizes differing by at most one."""
+    items = list(controllers.items())
+    count = min(jobs, len(items))
+    sizes = [len(items) // count + (i < len(items) % count) for i in range(count)]
+    bounds = np.cumsum([0] + sizes)
+    return [dict(items[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def _run_block(env: Any, env_id: str, kwargs: Mapping[str, Any], controllers: Mapping[str, ControllerFactory],
+               seeds: list[int], keep_trajectories: bool, progress: Callable[[int, int], None] | None) -> BlockResult:
+    """The controllers on every seed as one batch of the vector env, and ``env``'s episode metrics of each
+    recorded episode (``env``: the single env made with the same arguments ``kwargs``)."""
     envs = gym.make_vec(env_id, num_envs=len(controllers) * len(seeds), vectorization_mode="vector_entry_point",
                         autoreset_mode="Disabled", **kwargs)
     built = [factory(envs.control_spec, len(seeds)) for factory in controllers.values()]
@@ -247,13 +298,72 @@ def evaluate(
         if keep_trajectories:
             trajectories[name] = runs
     envs.close()
-    names: list[str] = []
-    for mv in values.values():
-        names += [m for m in mv if m not in names]
-    nan = [float("nan")] * len(seeds)
-    arrays = {c: {m: np.asarray(mv.get(m, nan)) for m in names} for c, mv in values.items()}
-    return EvaluationResult(env_id, base.name, seeds, reference, arrays, trajectories, perturbation,
-                            getattr(env, "headline_metric", None))
+    return values, trajectories
+
+
+def _in_forked_processes(tasks: Sequence[Callable[[Callable[[int, int], None] | None], BlockResult]],
+                         progress: Callable[[int, int], None] | None) -> list[BlockResult]:
+    """Each task in a process forked from this one (nothing of the task is pickled, only its result), the
+    results in the tasks' order. ``progress`` gets the steps done by the slowest task; a task's exception
+    is raised here, and the other workers are stopped."""
+    context = multiprocessing.get_context("fork")
+    pipes, workers = [], []
+    try:
+        for task in tasks:
+            receiver, sender = context.Pipe(duplex=False)
+            worker = context.Process(target=_worker, args=(task, sender, progress is not None), daemon=True)
+            worker.start()
+            sender.close()
+            pipes.append(receiver)
+            workers.append(worker)
+        results: list[BlockResult | None] = [None] * len(tasks)
+        steps = [0] * len(tasks)
+        pending = {pipe: i for i, pipe in enumerate(pipes)}
+        while pending:
+            for pipe in wait(list(pending)):
+                i = pending[pipe]
+                try:
+                    kind, payload = pipe.recv()
+                except EOFError:
+                    workers[i].join()
+                    raise RuntimeError(f"evaluation worker {i} ended without a result "
+                                       f"(exit code {workers[i].exitcode})") from None
+                if kind == "step":
+                    steps[i], total = payload
+                    progress(min(steps), total)
+                elif kind == "error":
+                    raise payload
+                else:
+                    results[i] = payload
+                    del pending[pipe]
+        return results
+    except BaseException:
+        for worker in workers:
+            worker.terminate()
+        raise
+    finally:
+        for worker in workers:
+            worker.join()
+        for pipe in pipes:
+            pipe.close()
+
+
+def _worker(task: Callable[[Callable[[int, int], None] | None], BlockResult], sender: Connection,
+            report_progress: bool) -> None:
+    """Run ``task`` in a worker and send ``("step", (done, total))`` messages (when asked), then
+    ``("result", its result)`` or ``("error", the exception)``."""
+    try:
+        def step(done: int, total: int) -> None:
+            sender.send(("step", (done, total)))
+
+        sender.send(("result", task(step if report_progress else None)))
+    except BaseException as err:  # noqa: BLE001  (re-raised in the parent)
+        try:
+            sender.send(("error", err))
+        except Exception:  # an exception that cannot be pickled: its traceback instead
+            sender.send(("error", RuntimeError(traceback.format_exc())))
+    finally:
+        sender.close()
 
 
 def scenario_of(env_id: str, scenario: str | Any | None = None, env_kwargs: Mapping[str, Any] | None = None) -> Any:
@@ -390,184 +500,3 @@ class ProgressLine:
         end = "\r" if self.tty and tenth < 10 else "\n"
         print(f"{self.label}: {10 * tenth:3d} % of the episode ({min(done, total)}/{total} steps)", end=end,
               file=self.stream, flush=True)
-
-
-def resolve_controllers(env_id: str, names: Sequence[str]) -> dict[str, ControllerFactory]:
-    """Turn CLI names into factories, keyed by their labels (:func:`controller_labels`): expert names from
-    ``baselines``, training run directories (which import ``agents``, and so torch, only then), or custom
-    controllers as ``module:Class`` or ``file.py:Class`` (a factory ``(spec, num_envs)``). A ValueError
-    names an unknown controller, a missing run directory, a run of another env or a controller given twice.
-
-    :param env_id: the plain env id
-    :param names: what the command line gave
-    """
-    from baselines import EXPERTS, base_env_id, controller_names
-    from uavgym.control import resolve
-
-    table = EXPERTS.get(base_env_id(env_id), {})
-    factories: list[ControllerFactory] = []
-    for name in names:
-        if name in table:
-            factories.append(resolve(table[name]))
-        elif Path(name).is_dir():
-            from agents.config import RunConfig
-            from agents.policy import controller_factory
-
-            trained_on = RunConfig.load(name).env_id
-            if trained_on != base_env_id(env_id):
-                raise ValueError(f"run directory {name!r} was trained on {trained_on}, not on {env_id} (choose it with --env)")
-            factories.append(controller_factory(name))
-        elif ":" in name:
-            factory = resolve(name)
-            if not callable(factory):
-                raise ValueError(f"custom controller {name!r} is not a class or factory (spec, num_envs) -> Controller")
-            factories.append(factory)
-        elif _looks_like_path(name):
-            raise ValueError(f"run directory {name!r} does not exist")
-        else:
-            raise ValueError(
-                f"unknown controller {name!r}: not an expert of {env_id} ({', '.join(controller_names(env_id))}), "
-                "not a training run directory and not a custom module:Class"
-            )
-    return dict(zip(controller_labels(names, table), factories))
-
-
-def controller_labels(names: Sequence[str], experts: Collection[str] = ()) -> list[str]:
-    """One distinct table label per controller of the command line: an expert's name; a run directory's
-    shortest trailing path that no other controller's label shares (``runs/a/tiny`` and ``runs/b/tiny``
-    become ``a/tiny`` and ``b/tiny``; a lone ``runs/a/tiny`` is ``tiny``); a custom ``module:Class``'s class
-    name, or the whole target where that is taken. A ValueError names a controller given twice.
-
-    :param names: what the command line gave
-    :param experts: the env's expert names (the other names are run directories or custom targets)
-    """
-    keys: list[str] = []
-    candidates: list[list[str]] = []  # each controller's possible labels, shortest first
-    for name in names:
-        if name in experts:
-            key, options = name, [name]
-        elif ":" in name:
-            key, options = name, [name.rsplit(":", 1)[1], name]
-        else:
-            path = Path(name).expanduser().resolve()
-            key = str(path)
-            options = [Path(*path.parts[-depth:]).as_posix() for depth in range(1, len(path.parts) + 1)]
-        if key in keys:
-            raise ValueError(f"controller {name!r} is given twice")
-        keys.append(key)
-        candidates.append(options)
-    level = [0] * len(names)
-    while True:
-        labels = [options[k] for options, k in zip(candidates, level)]
-        clashing = [i for i, label in enumerate(labels) if labels.count(label) > 1]
-        if not clashing:
-            return labels
-        longer = [i for i in clashing if level[i] + 1 < len(candidates[i])]
-        if not longer:
-            a, b = clashing[:2]
-            raise ValueError(f"controllers {names[a]!r} and {names[b]!r} would both be labelled {labels[a]!r}")
-        for i in longer:
-            level[i] += 1
-
-
-def _looks_like_path(name: str) -> bool:
-    """Whether a controller name was meant as a directory (it has a path separator or starts with . or ~)."""
-    return "/" in name or "\\" in name or name.startswith((".", "~"))
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """``uavgym evaluate``'s options.
-
-    :param parser: the subcommand's parser
-    """
-    ids = sorted(k for k in gym.registry if k.startswith("uavgym/") and "-Residual-" not in k)
-    parser.add_argument("--env", default="uavgym/QuadrotorAttitude-v0", metavar="ID",
-                        help=f"plain env id, one of {', '.join(ids)} (default: %(default)s)")
-    parser.add_argument("--scenario", default=None,
-                        help="scenario name (`uavgym list` shows each env's), or a custom scenario object as "
-                             "module:attribute or file.py:attribute (default: the env's default scenario)")
-    parser.add_argument(
-        "--perturb", nargs="+", default=None, metavar="NAME",
-        help=f"held-out perturbations on top of the scenario, one table each ({', '.join(PERTURBATIONS)})",
-    )
-    parser.add_argument(
-        "--controllers", nargs="+", default=None, metavar="CONTROLLER",
-        help="expert names (`uavgym list`), training run directories and/or custom controllers as module:Class "
-             "or file.py:Class, built as Class(spec, num_envs) (default: every model-based controller of the env)",
-    )
-    parser.add_argument("--reference", default=None,
-                        help="controller to compare against, as given to --controllers or as its label (default: the first)")
-    parser.add_argument("--seeds", type=int, default=5, help="number of seeds (default: %(default)s)")
-    parser.add_argument("--seed-start", type=int, default=1000, help="first seed, >= 0 (default: %(default)s)")
-    parser.add_argument("--out", metavar="DIR",
-                        help="write evaluation.md/.csv/.json into DIR (into DIR/<perturbation>/ with --perturb)")
-    parser.add_argument("--plot", metavar="DIR",
-                        help="write comparison plots into DIR (DIR/<perturbation>/ each); needs uavgym[plots]")
-    parser.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
-
-
-def _plan(args: argparse.Namespace) -> tuple[dict[str, ControllerFactory], list[str | None], str | None]:
-    """The controllers (by label), the perturbations and the reference's label of a CLI call, every argument
-    checked before anything runs (a ValueError, KeyError or :class:`uavgym.extras.MissingExtra` names the
-    first bad one)."""
-    if args.env not in gym.registry:
-        raise ValueError(f"unknown env id {args.env!r}")
-    if "-Residual-" in args.env:
-        raise ValueError(f"give the plain env id (the controllers act on the plain env), got {args.env!r}")
-    if args.seeds < 1:
-        raise ValueError(f"--seeds must be >= 1, got {args.seeds}")
-    if args.seed_start < 0:
-        raise ValueError(f"--seed-start must be >= 0, got {args.seed_start}")
-    scenario_of(args.env, args.scenario)
-    perturbations: list[str | None] = [check_perturbation(name) for name in args.perturb or []] or [None]
-    if args.plot:
-        from uavgym.extras import require
-
-        require("plots", ("matplotlib",), "--plot")
-    from baselines import controller_names
-
-    names = args.controllers or controller_names(args.env)
-    controllers = resolve_controllers(args.env, names)
-    reference = args.reference
-    if reference is not None:
-        if reference in names:
-            reference = list(controllers)[names.index(reference)]
-        elif reference not in controllers:
-            raise ValueError(f"--reference {args.reference!r} is not among the controllers {list(controllers)}")
-    return controllers, perturbations, reference
-
-
-def main(args: argparse.Namespace) -> int:
-    """``uavgym evaluate``: one table per perturbation (or one for the scenario itself), with a progress line
-    on stderr; bad arguments give a one-line error and exit status 2."""
-    import uavgym  # noqa: F401
-    from uavgym.extras import MissingExtra
-
-    try:
-        controllers, perturbations, reference = _plan(args)
-    except (ValueError, KeyError, FileNotFoundError, MissingExtra) as err:
-        message = err.args[0] if isinstance(err, KeyError) and err.args else str(err)
-        print(f"uavgym evaluate: error: {message}", file=sys.stderr)
-        return 2
-    seeds = range(args.seed_start, args.seed_start + args.seeds)
-    for perturbation in perturbations:
-        label = f"evaluate {len(controllers)} controller(s) x {len(seeds)} seed(s)" + (f", {perturbation}" if perturbation else "")
-        result = evaluate(
-            args.env,
-            controllers,
-            scenario=args.scenario,
-            seeds=seeds,
-            reference=reference,
-            keep_trajectories=bool(args.plot),
-            perturbation=perturbation,
-            progress=None if args.no_progress else ProgressLine(label),
-        )
-        print(result.to_markdown())
-        sub = perturbation if args.perturb else ""
-        if args.out:
-            for path in result.write(Path(args.out) / sub):
-                print(f"wrote {path}")
-        if args.plot:
-            for path in plot(result, Path(args.plot) / sub):
-                print(f"wrote {path}")
-    return 0

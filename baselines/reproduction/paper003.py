@@ -343,10 +343,10 @@ def discussion(res: Results) -> str:
   paper's initial z error of {z0:.1f} m NPBSSM's commanded thrust reaches {res.convergence['paper']['peak_thrust_N']:.1f} N
   per rotor on `paper-nominal`; under the limits every controller climbs at its envelope. We
   added, for all five alike, an acceleration envelope, anti-windup and attitude-priority mixing
-  (`baselines/quadrotor_6dof.py`); the sensitivity table reruns the claims with twice the limit on
+  (`baselines/quadrotor_6dof/dual_loop.py`); the sensitivity table reruns the claims with twice the limit on
   `paper-nominal`.
 - **The paper's rivals are not specified**, so their numbers cannot be matched; ours are standard forms
-  with one hand-set pass each (module docstring of `baselines/quadrotor_6dof.py`). The paper's ranking
+  with one hand-set pass each (docstring of `baselines/quadrotor_6dof/__init__.py`). The paper's ranking
   (ABS and EVBSSM far behind) does not appear: with the same c1, c2 the rivals differ only in their robust
   terms, which matter little against the lumped disturbance (at most {d_max:.2f} m/s^2 here).
 - **NPBSSM's own numbers are of the paper's order** on x, y and psi (ours / paper: {ratios['rmse_x_m']:.2f},

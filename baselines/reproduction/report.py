@@ -254,7 +254,7 @@ def regenerate_intro(paper: str, ours: str = "Ours") -> list[str]:
         f"uavgym reproduce {paper} --markdown FILE [--json FILE] [--plot DIR]",
         "```",
         "",
-        f"(or `python -m uavgym.cli reproduce {paper} ...`). Every number under \"{ours}\" comes from that run.",
+        f"(or `python -m harness reproduce {paper} ...`). Every number under \"{ours}\" comes from that run.",
     ]
 
 

@@ -1,9 +1,10 @@
 """The ``uavgym`` command line: ``uavgym list``, ``uavgym evaluate ...``, ``uavgym train ...``, ``uavgym sweep ...``,
 ``uavgym reproduce 000``, ``uavgym --version``.
 
-This module is the top of the stack: it imports ``baselines`` (and ``agents`` for training and trained
-models) lazily, inside the subcommands. Nothing in ``uavgym`` imports it. A subcommand that needs a
-missing extra (``uavgym[rl]``, ``uavgym[plots]``) says so in one line and exits with status 2.
+The console script ``uavgym`` and ``python -m harness`` run :func:`main`. It imports ``baselines`` (and
+``agents`` for training and trained models) lazily, inside the subcommands, so ``uavgym --version`` and
+``uavgym list`` load neither torch nor SB3. A subcommand that needs a missing extra (``uavgym[rl]``,
+``uavgym[plots]``) says so in one line and exits with status 2.
 """
 
 from __future__ import annotations
@@ -28,12 +29,6 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     return run_reproduction(args.paper, json_path=args.json, plot_dir=args.plot, markdown_path=args.markdown,
                             jobs=args.jobs)
-
-
-def _evaluate(args: argparse.Namespace) -> int:
-    from uavgym.evaluation import main as evaluate_main
-
-    return evaluate_main(args)
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -95,11 +90,11 @@ def build_parser() -> argparse.ArgumentParser:
     ls = sub.add_parser("list", help="the env ids, each id's scenarios and controllers, the perturbations")
     ls.set_defaults(func=_list)
 
-    from uavgym.evaluation import add_arguments
+    from harness import evaluate
 
     ev = sub.add_parser("evaluate", help="run controllers on a scenario over seeds and compare them")
-    add_arguments(ev)
-    ev.set_defaults(func=_evaluate)
+    evaluate.add_arguments(ev)
+    ev.set_defaults(func=evaluate.main)
 
     sub.add_parser("train", help="residual RL on an env, then the comparison table (uavgym train --help; "
                                  "needs uavgym[rl])", add_help=False)
