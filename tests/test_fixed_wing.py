@@ -245,16 +245,17 @@ def test_residual_env_with_zero_action_is_the_expert():
     assert obs_r.shape == (21,)
 
 
-# ---------------------------------------------------------------- compiled twin
+# ---------------------------------------------------------------- the compiled step
 
 from uavgym import kernels  # noqa: E402
 
 needs_kernels = pytest.mark.skipif(not kernels.enabled(), reason="numba kernels are off (UAVGYM_NUMBA=0 or no numba)")
 
 
-@needs_kernels
-def test_kernel_matches_the_numpy_integrator_and_derivatives():
-    from uavgym.effects.disturbances import SinusoidalDisturbanceState
+def test_kernel_rk4_matches_the_integrator_over_the_numpy_derivatives():
+    """The kernel's RK4 (compiled, or Python with kernels off) against uavgym.integrators over the plant's
+    elementwise functions run by numpy on the whole batch, with every effect of the RK4 stages."""
+    from uavgym.effects.disturbances import SinusoidalDisturbanceState, StepDisturbance, StepDisturbanceState
     from uavgym.effects.turbulence import DiscreteGustState
     from uavgym.integrators import integrate_zoh
     from uavgym.kernels import fixed_wing as kernel
@@ -268,37 +269,99 @@ def test_kernel_matches_the_numpy_integrator_and_derivatives():
     u, held = rng.uniform(-500, 500, (n, 3)), rng.normal(0, 2, (n, 3))
     sc = SCENARIOS["randomized"]
     gust, sines = DiscreteGustState(sc.gust, n), [SinusoidalDisturbanceState(d, n) for d in sc.d2]
+    step = StepDisturbanceState(StepDisturbance(amplitude=(0.3, -0.2, 0.1), time=(2.0, 7.0, 12.0)), n)
     rngs = [np.random.default_rng(i) for i in range(n)]
-    gust.reset(rngs, range(n))
-    for s in sines:
-        s.reset(rngs, range(n))
+    for effect in (gust, *sines, step):
+        effect.reset(rngs, range(n))
     t0 = rng.uniform(0, 15, n)
+    t0[:3] = [2.0 - 0.005, 7.0 - 0.01, 12.0]  # steps that switch on inside a period and at its start
 
     def f(xx, tau):
         s = t0 + tau
-        return fw.derivatives(xx, u, held + gust(s), sum(d(s) for d in sines), p)
+        return fw.derivatives(xx, u, held + gust(s), sum(d(s) for d in sines) + step(s), p)
 
     expected = integrate_zoh(f, x, 0.01, 2)
-    out = np.empty_like(x)
-    kernel.integrate_fixed_wing(x, u, held, gust.params, sc.gust.duration, np.stack([d.params for d in sines], 1),
-                                t0, 0.01, 2, kernel.pack(p), fw.inverse_inertia(p), out)
+    P, K, Ji = fw.aero_constants(p), fw.throttle_constants(p), fw.inverse_inertia(p)
+    out, xd, W, E = np.empty_like(x), np.empty_like(x), np.empty((6, 12)), np.empty((2, 3))
+    sine_params = np.stack([d.params for d in sines], 1)
+    for i in range(n):  # the kernel's per-copy functions, called from Python
+        kernel.integrate(x, i, u, held, gust.params, sc.gust.duration, sine_params, step.params,
+                         step.time.astype(float), True, t0[i], 0.01, 2, P, K, Ji, out, W, E)
+        E[0], E[1] = held[i], 1e-3 * u[i]
+        kernel.derivatives(x, i, u, i, E, P, K, Ji, xd, i)
     np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-10)
-    xd = np.empty_like(x)
-    kernel.derivatives_batch(x, u, held, u * 1e-3, kernel.pack(p), fw.inverse_inertia(p), xd)
     np.testing.assert_allclose(xd, fw.derivatives(x, u, held, u * 1e-3, p), rtol=1e-12, atol=1e-10)
 
 
-@needs_kernels
-@pytest.mark.parametrize("scenario", ["paper", "randomized"])
-def test_kernel_env_matches_the_numpy_env(scenario):
-    runs = []
-    for use_kernel in (True, False):
-        env = make(scenario=scenario)
-        env.unwrapped.batch.use_kernel = use_kernel
-        env.reset(seed=2)
+_PYTHON_RUN = """
+import pickle, sys
+import numpy as np
+sys.path.insert(0, {root!r})
+from tests.test_fixed_wing import run_for_comparison
+from uavgym import kernels
+assert not kernels.enabled()
+pickle.dump(run_for_comparison(), open({out!r}, "wb"))
+"""
+
+COMPARED_SCENARIOS = ("paper", "randomized", "turbulence-severe", "randomized/sensor-noise", "paper/step-disturbance")
+
+
+def run_for_comparison(steps: int = 120) -> dict:
+    """Observations and infos of a few seeded episodes of :data:`COMPARED_SCENARIOS` (a vector env of 3 copies)."""
+    from uavgym.perturbations import perturb
+
+    out = {}
+    for name in COMPARED_SCENARIOS:
+        base, _, perturbation = name.partition("/")
+        sc = perturb(SCENARIOS[base], perturbation) if perturbation else SCENARIOS[base]
+        envs = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", scenario=sc)
+        obs, info = envs.reset(seed=2)
         rng = np.random.default_rng(0)
-        infos = [env.step(rng.uniform(-0.3, 0.3, 3).astype(np.float32))[4] for _ in range(150)]
-        runs.append(infos)
+        record = [(obs, info, envs.unwrapped.measurement.y)]
+        for _ in range(steps):
+            obs, reward, terminated, truncated, info = envs.step(rng.uniform(-0.5, 0.5, (3, 3)).astype(np.float32))
+            record.append((obs, dict(info, reward=reward), envs.unwrapped.measurement.y))
+        out[name] = record
+    return out
+
+
+@needs_kernels
+def test_compiled_step_matches_the_same_functions_run_by_python(tmp_path):
+    """The whole step compiled against the same source run by Python (UAVGYM_NUMBA=0, a fresh process)."""
+    import os
+    import pathlib
+    import pickle
+    import subprocess
+    import sys
+
+    root = str(pathlib.Path(__file__).resolve().parents[1])
+    target = str(tmp_path / "python.pkl")
+    env = dict(os.environ, UAVGYM_NUMBA="0")
+    subprocess.run([sys.executable, "-c", _PYTHON_RUN.format(root=root, out=target)], check=True, env=env, cwd=root)
+    python_run = pickle.load(open(target, "rb"))
+    compiled_run = run_for_comparison()
+    for name in COMPARED_SCENARIOS:
+        for (o1, i1, y1), (o2, i2, y2) in zip(compiled_run[name], python_run[name]):
+            np.testing.assert_allclose(o1, o2, rtol=1e-6, atol=1e-6, err_msg=name)
+            np.testing.assert_allclose(y1, y2, rtol=1e-9, atol=1e-9, err_msg=name)
+            assert i1.keys() == i2.keys()
+            for key in i1:
+                if i1[key].dtype != object:
+                    np.testing.assert_allclose(i1[key], i2[key], rtol=1e-9, atol=1e-9, err_msg=f"{name} {key}")
+
+
+@needs_kernels
+def test_threads_do_not_change_the_steps():
+    runs = []
+    for threads in (1, 2):
+        envs = gym.make_vec(ENV_ID, num_envs=2100, vectorization_mode="vector_entry_point", threads=threads,
+                            scenario="turbulence-severe")
+        obs, _ = envs.reset(seed=5)
+        rng = np.random.default_rng(0)
+        steps = [obs]
+        for _ in range(5):
+            obs, reward, _, _, info = envs.step(rng.uniform(-1, 1, (2100, 3)).astype(np.float32))
+            steps += [obs, reward, info["d1"], info["state"]]
+        runs.append(steps)
     for a, b in zip(*runs):
-        for key in ("state", "chi1", "d1", "d2"):
-            np.testing.assert_allclose(a[key], b[key], rtol=1e-9, atol=1e-9, err_msg=key)
+        assert a.tobytes() == b.tobytes()

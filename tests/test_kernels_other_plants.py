@@ -1,5 +1,6 @@
 """The compiled kernels of the 6-DOF and delay plants against the numpy models (to 1e-12) and against their
-Python source, and the shortcuts that come with them (fixed starts, kept observations) against the per-copy code."""
+Python source, and the shortcuts that come with them (fixed starts, kept observations, also the fixed-wing batch's) against the
+per-copy code."""
 
 import dataclasses
 
@@ -11,7 +12,12 @@ import uavgym  # noqa: F401
 from uavgym import kernels
 from uavgym.rewards import TrackingReward
 from uavgym.scenarios.quadrotor_6dof import SCENARIOS as TRAJECTORY_SCENARIOS
+from uavgym.scenarios import fixed_wing as fixed_wing_scenarios
 from uavgym.scenarios.quadrotor_delay import SCENARIOS as DELAY_SCENARIOS
+
+FIXED_WING_NOISY = dataclasses.replace(fixed_wing_scenarios.SCENARIOS["randomized"], name="noisy",
+                                       measurement_noise=(1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2))
+"""The fixed-wing batch keeps the observation it builds in its step from the noisy measurement too."""
 
 needs_kernels = pytest.mark.skipif(not kernels.enabled(), reason="numba kernels are off (UAVGYM_NUMBA=0 or no numba)")
 
@@ -176,9 +182,12 @@ def test_trajectory_fixed_start_sets_what_the_per_copy_draws_set(scenario):
     assert TrajectoryBatch(get_scenario("randomized"), 2, DEFAULT_REWARD)._fixed_start is None
 
 
-@pytest.mark.parametrize("env_id", ["uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0"])
-def test_kept_observation_is_the_observation_of_the_measurement(env_id):
-    envs = gym.make_vec(env_id, num_envs=6, vectorization_mode="vector_entry_point")
+@pytest.mark.parametrize("env_id, scenario", [("uavgym/QuadrotorTrajectory-v0", None), ("uavgym/QuadrotorDelay-v0", None),
+                                              ("uavgym/FixedWingAttitude-v0", "turbulence-severe"),
+                                              ("uavgym/FixedWingAttitude-v0", FIXED_WING_NOISY)])
+def test_kept_observation_is_the_observation_of_the_measurement(env_id, scenario):
+    kwargs = {} if scenario is None else {"scenario": scenario}
+    envs = gym.make_vec(env_id, num_envs=6, vectorization_mode="vector_entry_point", **kwargs)
     envs.reset(seed=1)
     batch = envs.unwrapped.batch
     rng = np.random.default_rng(0)

@@ -104,3 +104,22 @@ def test_one_minus_cosine_gust():
     assert np.all(np.abs(rnd.params[:, :3]) <= np.array([30.0, 20.0, 10.0]) + 1e-12)
     with pytest.raises(ValueError, match="duration"):
         DiscreteGust(duration=0.0)
+
+
+def test_the_kernels_period_of_the_filters_is_advance_bit_for_bit():
+    from uavgym.kernels import fixed_wing as kernel
+
+    spec = DrydenTurbulence("severe", altitude=300.0, airspeed=90.0, sigma_scale=(0.5, 1.5))
+    numpy_, compiled = DrydenTurbulenceState(spec, 4, 0.01), DrydenTurbulenceState(spec, 4, 0.01)
+    for state in (numpy_, compiled):
+        state.reset([np.random.default_rng(i) for i in range(4)], range(4))
+    gust = np.empty((4, 3))
+    for _ in range(2 * DrydenTurbulenceState.BLOCK + 3):  # through two refills of the noise blocks
+        numpy_.advance()
+        noise, after = compiled.period_noise(), np.empty((4, 3, 2))
+        for i in range(4):
+            kernel.dryden_period(i, compiled.state, noise, compiled.Phi, compiled.chol, after)
+            kernel.dryden_gust(i, after, compiled.sigma, compiled.C, gust)
+        compiled.take_period(after)
+        assert compiled.state.tobytes() == numpy_.state.tobytes()
+        assert gust.tobytes() == numpy_.value().tobytes()

@@ -222,7 +222,7 @@ class DrydenTurbulenceState:
         self.noise = np.zeros((num_envs, self.BLOCK, 3, 2))
         self.index = np.zeros(num_envs, dtype=np.int64)
         self.rngs: list[np.random.Generator | None] = [None] * num_envs
-        self._rows = np.arange(num_envs)
+        self.rows = np.arange(num_envs)
         self._stationary = spec.stationary_cholesky()
 
     def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
@@ -241,10 +241,20 @@ class DrydenTurbulenceState:
         """The gust (N, 3) (m/s) held over the period that starts now."""
         return self.sigma * np.einsum("ai,nai->na", self.C, self.state)
 
+    def period_noise(self) -> np.ndarray:
+        """The unit noise (N, 3, 2) that drives this control period of every filter."""
+        return self.noise[self.rows, self.index]
+
     def advance(self) -> None:
-        """Move every filter one control period on (call once per step, after :meth:`value`)."""
-        n = self.noise[self._rows, self.index]
-        self.state = np.einsum("aij,naj->nai", self.Phi, self.state) + np.einsum("aij,naj->nai", self.chol, n)
+        """Move every filter one control period on (call once per step, after :meth:`value`):
+        x_{k+1} = Phi x_k + chol(Q_d) n_k per axis."""
+        n = self.period_noise()
+        self.take_period(np.einsum("aij,naj->nai", self.Phi, self.state) + np.einsum("aij,naj->nai", self.chol, n))
+
+    def take_period(self, state: np.ndarray) -> None:
+        """Accept the filter states (N, 3, 2) after this period (:meth:`advance`, or a compiled kernel that does
+        its arithmetic: :func:`uavgym.kernels.fixed_wing.dryden_period`) and move on to the next period's noise."""
+        self.state = state
         self.index += 1
         for row in np.nonzero(self.index >= self.BLOCK)[0]:
             self.noise[row] = self.rngs[row].standard_normal((self.BLOCK, 3, 2))

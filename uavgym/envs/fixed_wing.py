@@ -3,6 +3,7 @@ input/output saturation (paper 001)."""
 
 from __future__ import annotations
 
+import contextlib
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -12,15 +13,13 @@ from uavgym.control import ControlSpec, Measurement
 from uavgym.effects.disturbances import SinusoidalDisturbanceState, StepDisturbanceState
 from uavgym.effects.faults import ErfSensorFaultState
 from uavgym.effects.noise import MeasurementNoiseState
-from uavgym.effects.saturation import saturate, saturated
 from uavgym.effects.turbulence import DiscreteGustState, DrydenTurbulenceState
-from uavgym.envs.base import BatchEnv
-from uavgym.integrators import integrate_zoh, substeps_for
+from uavgym.envs.base import BatchEnv, KeptObservation
+from uavgym.integrators import substeps_for
 from uavgym.plants import fixed_wing as plant
-from uavgym.plants.fixed_wing_model import g1
+from uavgym.plants.fixed_wing_model import inertia_constants
 from uavgym.render import Scene, aerospace_rotation
 from uavgym.rewards import TrackingReward
-from uavgym.scaling import fine_error
 from uavgym.scenarios.fixed_wing import FixedWingScenario, get_scenario
 
 OBS_ANGLE, OBS_RATE, OBS_ERROR = 0.3, 1.0, 0.05
@@ -36,8 +35,12 @@ the fine error in the observation."""
 DEFAULT_REWARD = TrackingReward(error_scale=EXPERT_ERROR)
 """The fixed-wing env's reward weights (:mod:`uavgym.rewards`; scale :data:`EXPERT_ERROR`)."""
 
-RATE_STEP = 1e-6
-"""Time step (s) of the central difference that gives the plant's true chi1_dot for the info."""
+OBS_SCALE = np.array([OBS_ANGLE] * 3 + [OBS_RATE] * 3 + [OBS_ANGLE] * 3 + [OBS_ERROR] * 3)
+"""Per-entry scales of the first 12 observation entries."""
+FINE_SCALE = np.asarray(EXPERT_ERROR)
+"""Scales of the fine errors asinh(e / s) (:func:`uavgym.scaling.fine_error`)."""
+ENVELOPE = np.array([plant.MAX_AERO_ANGLE, plant.MIN_AIRSPEED, plant.MAX_RATE, plant.MAX_BANK])
+"""The flight envelope the termination codes 2-5 check (:data:`TERMINATION_REASONS`)."""
 
 TERMINATION_REASONS = {
     1: "non-finite state (the simulation diverged)",
@@ -48,20 +51,26 @@ TERMINATION_REASONS = {
 }
 
 
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+def _quiet() -> contextlib.AbstractContextManager:
+    """numpy's floating-point warnings off where the kernels run as Python (kernels off): a diverging copy
+    gives inf and nan there, as it does compiled."""
+    return contextlib.nullcontext() if kernels.enabled() else np.errstate(all="ignore")
 
 
-class FixedWingBatch:
+class FixedWingBatch(KeptObservation):
     """N copies of the fixed-wing plant in one scenario, stepped together (the env's batch-first core).
 
-    Per control period: the command (control moments) is saturated (:func:`uavgym.effects.saturation.saturate`,
-    +-u_bar_2) and held; the 1-cosine gust and d2 are evaluated at each RK4 stage's time, the Dryden gust is
-    held over the period; RK4 sub-steps integrate the 6-DOF plant (:func:`uavgym.plants.fixed_wing.derivatives`).
-    The measurement is y = [sat1(chi1 + s), p, q, r]: the faulty attitude clipped at +-u_bar_1 (the same
-    saturation function) and the rate gyros (**our choice**: paper 001 measures chi1 only; with chi1 alone
-    chi2 and d1 enter alpha/beta/mu only as the sum g1 chi2 + d1 and cannot be told apart, so we add the
-    gyros every fixed-wing autopilot has, unfaulted).
+    Per control period: the command (control moments) is saturated (+-u_bar_2, the rule of
+    :func:`uavgym.effects.saturation.saturate`) and held; the 1-cosine gust and d2 are evaluated at each RK4
+    stage's time, the Dryden gust is held over the period; RK4 sub-steps integrate the 6-DOF plant
+    (:func:`uavgym.plants.fixed_wing.derivatives`). The measurement is y = [sat1(chi1 + s), p, q, r]: the faulty
+    attitude clipped at +-u_bar_1 (the same saturation) and the rate gyros (**our choice**: paper 001 measures
+    chi1 only; with chi1 alone chi2 and d1 enter alpha/beta/mu only as the sum g1 chi2 + d1 and cannot be
+    told apart, so we add the gyros every fixed-wing autopilot has, unfaulted).
+
+    The whole period (saturation, effects, RK4, truth, termination code, measurement and observation) is
+    :func:`uavgym.kernels.fixed_wing.step`, one loop over the copies, compiled when kernels are on and run by
+    Python on the same functions when they are off; the reward follows it (:class:`TrackingReward`).
 
     Same interface as :class:`uavgym.envs.quadrotor_delay.DelayBatch`: ``reset(rngs, rows)``,
     ``measurement()``, ``observation(m)``, ``truth(rows)``, ``step(command)``, ``spec``.
@@ -86,14 +95,12 @@ class FixedWingBatch:
             observe=self.observation,
             observation_size=OBS_SIZE,
         )
-        self._fine_scale = np.asarray(EXPERT_ERROR)
-        self._obs_scale = np.array([OBS_ANGLE] * 3 + [OBS_RATE] * 3 + [OBS_ANGLE] * 3 + [OBS_ERROR] * 3)
         self.gust = DiscreteGustState(scenario.gust, num_envs) if scenario.gust is not None else None
         self.turbulence = (DrydenTurbulenceState(scenario.turbulence, num_envs, self.dt)
                            if scenario.turbulence is not None else None)
         self.d2 = [SinusoidalDisturbanceState(d, num_envs) for d in scenario.d2]
-        if scenario.step_disturbance is not None:
-            self.d2.append(StepDisturbanceState(scenario.step_disturbance, num_envs))
+        self.step_disturbance = (StepDisturbanceState(scenario.step_disturbance, num_envs)
+                                 if scenario.step_disturbance is not None else None)
         self.noise = (MeasurementNoiseState(scenario.measurement_noise, num_envs)
                       if scenario.measurement_noise is not None else None)
         self.fault = ErfSensorFaultState(scenario.fault, num_envs) if scenario.fault is not None else None
@@ -102,10 +109,54 @@ class FixedWingBatch:
         self.step_count = np.zeros(num_envs, dtype=np.int64)
         self.last_input = np.tile(self.trim.moment, (num_envs, 1))
         self.first = np.ones(num_envs, dtype=bool)
-        #: integrate (and evaluate x_dot for the truth) with :mod:`uavgym.kernels.fixed_wing` (same
-        #: arithmetic, one loop over the copies; its d2 is sinusoids only: no step). False: the numpy code
-        #: (the specification).
-        self.use_kernel = kernels.enabled() and scenario.step_disturbance is None
+        # the step's functions (:mod:`uavgym.kernels.fixed_wing`; importing it imports numba, so not at the
+        # import of this module)
+        from uavgym.kernels import fixed_wing as kernel
+
+        self._kernel = kernel
+        self._kernel_args = self._effect_arrays()
+        # the reference depends on the time alone and t = step_count * dt: every step of an episode is
+        # evaluated once, here, and looked up by step count
+        self._reference_table = scenario.reference(np.arange(scenario.num_steps + 1) * self.dt)
+        # what the last step computed of the state it left (the Dryden gust held next, the truth row with
+        # the measurement, the reference), valid while ``t`` is the array it belongs to
+        self._held_now, self._observed_now, self._reference_now, self._now_key = None, None, None, None
+        self._no_noise, self._calm = np.zeros((num_envs, 6)), np.zeros((num_envs, 3))
+        self._no_dryden = (np.zeros((num_envs, 3, 2)), np.zeros((num_envs, 3, 2)), np.zeros((num_envs, 3)))
+        turbulence = self.turbulence
+        self._dryden_filter = ((turbulence.Phi, turbulence.chol, turbulence.C) if turbulence is not None else
+                               (np.zeros((3, 2, 2)), np.zeros((3, 2, 2)), np.zeros((3, 2))))
+        #: threads the step kernel may use for large batches (results do not depend on it)
+        self.threads = 1
+
+    def _effect_arrays(self) -> dict[str, Any]:
+        """The constant arguments of the kernels (:mod:`uavgym.kernels.fixed_wing`) and the per-copy arrays of
+        the effects (the effect states' own arrays, changed in place at reset; zeros for an effect the
+        scenario lacks)."""
+        n, sc, model = self.num_envs, self.scenario, self.model
+        return dict(
+            gust=self.gust.params if self.gust is not None else np.zeros((n, 4)),
+            duration=self.gust.spec.duration if self.gust is not None else 0.0,
+            steps=self.step_disturbance.params if self.step_disturbance is not None else np.zeros((n, 3)),
+            step_time=(self.step_disturbance.time.astype(float) if self.step_disturbance is not None
+                       else np.zeros(3)),
+            has_step=self.step_disturbance is not None,
+            fault=self.fault.params if self.fault is not None else np.zeros((n, 3)),
+            fault_rate=self.fault.rate if self.fault is not None else np.ones(3),
+            fault_start=float(sc.fault.start) if self.fault is not None else 0.0,
+            has_fault=self.fault is not None,
+            output_limit=self.output_limit if self.output_limit is not None else np.ones(3),
+            has_output_limit=self.output_limit is not None,
+            P=plant.aero_constants(self.params), K=plant.throttle_constants(self.params),
+            Ji=plant.inverse_inertia(self.params), P0=plant.aero_constants(sc.params),
+            C0=inertia_constants(sc.params), nominal=np.array([model.airspeed, model.density, model.thrust]),
+        )
+
+    def _sines(self) -> np.ndarray:
+        """d2's sinusoids of every copy, (N, S, 3, 3)."""
+        if not self.d2:
+            return np.zeros((self.num_envs, 0, 3, 3))
+        return np.stack([d.params for d in self.d2], axis=1)
 
     # ---------------------------------------------------------------- episode start
 
@@ -113,22 +164,16 @@ class FixedWingBatch:
         """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
 
         Draw order per copy (fixed, so seeds reproduce): initial attitude, gust, turbulence, d2 sinusoids,
-        fault, measurement noise.
+        d2 step, fault, measurement noise.
         """
         rows = np.asarray(rows, dtype=int)
         rngs = list(rngs)
         p = self.params
         chi0 = np.stack([self.scenario.sample_initial_attitude(rng) for rng in rngs]) if len(rngs) else np.zeros((0, 3))
-        if self.gust is not None:
-            self.gust.reset(rngs, rows)
-        if self.turbulence is not None:
-            self.turbulence.reset(rngs, rows)
-        for d in self.d2:
-            d.reset(rngs, rows)
-        if self.fault is not None:
-            self.fault.reset(rngs, rows)
-        if self.noise is not None:
-            self.noise.reset(rngs, rows)
+        for effect in (self.gust, self.turbulence, *self.d2, self.step_disturbance, self.fault, self.noise):
+            if effect is not None:
+                effect.reset(rngs, rows)
+        self._kernel_args["sines"] = np.ascontiguousarray(self._sines())
         self.x = self.x.copy()
         if rows.size:
             self.x[rows] = plant.state_from_wind_angles(chi0[:, 0], chi0[:, 1], chi0[:, 2], p.trim_airspeed,
@@ -144,22 +189,18 @@ class FixedWingBatch:
 
     def _held_wind(self) -> np.ndarray:
         """The Dryden gust (N, 3) held over the period that starts now (zeros without turbulence)."""
-        return self.turbulence.value() if self.turbulence is not None else np.zeros((self.num_envs, 3))
-
-    def wind(self, t: np.ndarray, held: np.ndarray) -> np.ndarray:
-        """Body-axis gust (N, 3) (m/s) at times ``t`` (N,): the 1-cosine gust plus the held turbulence."""
-        return held + self.gust(t) if self.gust is not None else held
+        if self.turbulence is None:
+            return self._calm
+        if self._now_key is self.t:
+            return self._held_now
+        return self.turbulence.value()
 
     def disturbance_d2(self, t: np.ndarray) -> np.ndarray:
-        """Paper 001's d2 (N, 3) (rad/s^2) at times ``t``."""
+        """Paper 001's d2 (N, 3) (rad/s^2) at times ``t``: the sinusoids plus the step."""
         out = np.zeros((t.shape[0], 3))
         for d in self.d2:
             out = out + d(t)
-        return out
-
-    def sensor_fault(self, t: np.ndarray) -> np.ndarray:
-        """s (N, 3) (rad) at times ``t``."""
-        return self.fault(t) if self.fault is not None else np.zeros((t.shape[0], 3))
+        return out + self.step_disturbance(t) if self.step_disturbance is not None else out
 
     # ---------------------------------------------------------------- what is known
 
@@ -167,36 +208,53 @@ class FixedWingBatch:
         """chi1d and its first two derivatives, (N, 3, 3)."""
         return self.scenario.reference(t)
 
-    def _measure(self, chi1: np.ndarray, rates: np.ndarray, t: np.ndarray) -> np.ndarray:
-        y1 = chi1 + self.sensor_fault(t)
-        if self.output_limit is not None:
-            y1 = saturate(y1, self.output_limit)
-        return np.concatenate([y1, rates], axis=1)
+    def _reference(self, step_count: np.ndarray) -> np.ndarray:
+        """:meth:`reference_at` the times ``step_count * dt``, from the table when the episodes fit it."""
+        if self._now_key is self.t and step_count is self.step_count:
+            return self._reference_now
+        rows = self._reference_table.shape[0]
+        if (step_count[0] < rows if step_count.size == 1 else step_count.max(initial=0) < rows):
+            return self._reference_table[step_count]
+        return self.reference_at(step_count * self.dt)
+
+    def _observed(self) -> np.ndarray:
+        """:func:`uavgym.kernels.fixed_wing.observe` of every copy now, (N, TRUTH_SIZE)."""
+        if self._now_key is self.t:
+            return self._observed_now
+        a = self._kernel_args
+        out = np.empty((self.num_envs, self._kernel.TRUTH_SIZE))
+        noise = self.noise.at(self.step_count) if self.noise is not None else self._no_noise
+        with _quiet():
+            self._kernel.observe_batch(
+                self.x, self.last_input, self.t, self._held_wind(), a["gust"], a["duration"], a["sines"], a["steps"],
+                a["step_time"], a["has_step"], a["fault"], a["fault_rate"], a["fault_start"], a["has_fault"],
+                a["output_limit"], a["has_output_limit"], noise, self.noise is not None, a["P"], a["K"], a["Ji"],
+                a["P0"], a["C0"], a["nominal"], out,
+            )
+        return out
 
     def measurement(self) -> Measurement:
         """y = [sat1(chi1 + s), p, q, r] now (class docstring); with the scenario's ``measurement_noise``
         n = [n1, n2] (:class:`~uavgym.effects.noise.MeasurementNoiseState`, one sample per step),
         y = [sat1(chi1 + n1 + s), p + n2]."""
-        chi1 = plant.attitude(self.x, self.wind(self.t, self._held_wind()))
-        rates = self.x[:, 9:12]
-        if self.noise is not None:
-            n = self.noise.at(self.step_count)
-            chi1, rates = chi1 + n[:, :3], rates + n[:, 3:]
         return Measurement(
             t=self.t.copy(),
-            y=self._measure(chi1, rates, self.t),
-            reference=self.reference_at(self.t),
+            y=self._observed()[:, 22:28].copy(),
+            reference=self._reference(self.step_count).copy(),
             last_input=self.last_input.copy(),
             first=self.first.copy(),
         )
 
     def observation(self, m: Measurement) -> np.ndarray:
-        """Normalised flat observation (N, 18) from a measurement only (see the env docstring)."""
-        ref = m.reference[:, 0]
-        err = m.y[:, :3] - ref
-        scaled = np.concatenate([m.y, ref, err], axis=1) / self._obs_scale
-        fine = fine_error(err, self._fine_scale)
-        return np.concatenate([scaled, self.spec.normalize(m.last_input), fine], axis=1).astype(np.float32)
+        """Normalised flat observation (N, 18) from a measurement only (see the env docstring;
+        :func:`uavgym.kernels.fixed_wing.observation`)."""
+        out = np.empty((m.y.shape[0], OBS_SIZE), dtype=np.float32)
+        self._kernel.observation_batch(
+            np.ascontiguousarray(m.y, dtype=float), np.ascontiguousarray(m.reference, dtype=float),
+            np.ascontiguousarray(m.last_input, dtype=float), self.spec.input_low, self.spec.input_high, OBS_SCALE,
+            FINE_SCALE, out,
+        )
+        return out
 
     def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given: computed for
@@ -205,130 +263,95 @@ class FixedWingBatch:
         ``d1`` and ``d2`` are the *lumped* disturbances the observers estimate: the plant's true rates minus
         the controllers' nominal model at the true state, d1 = chi1_dot - f1_0(chi1) - g1(chi1) chi2 and
         d2 = chi2_dot - f2_0(chi1, chi2) - g2 u (f1_0, f2_0 at the trim airspeed, density and thrust and
-        gamma = 0; u the input held now). chi1_dot is a central difference of :func:`plant.attitude` along
-        the plant's x_dot over +-``RATE_STEP``.
+        gamma = 0; u the input held now), chi1_dot a central difference along the plant's x_dot
+        (:func:`uavgym.kernels.fixed_wing.observe`).
         """
-        x, t, u = self.x, self.t, self.last_input
-        held = self._held_wind()
-        wind = self.wind(t, held)
-        d2_injected = self.disturbance_d2(t)
-        a = plant.air_data(x, wind)
-        chi1 = np.stack([a.alpha, a.beta, a.mu], axis=1)
-        chi2 = x[:, 9:12]
-        with np.errstate(all="ignore"):
-            xd = self._derivatives(x, u, wind, d2_injected)
-            h = RATE_STEP
-            ahead = plant.attitude(x + h * xd, self.wind(t + h, held))
-            behind = plant.attitude(x - h * xd, self.wind(t - h, held))
-            d1 = _wrap(ahead - behind) / (2 * h) - self.model.f1(chi1) - np.einsum("nij,nj->ni", g1(chi1), chi2)
-            d2 = xd[:, 9:12] - self.model.f2(chi1, chi2) - np.einsum("ij,nj->ni", self.model.g2(), u)
-        ref = self.reference_at(t)[:, 0]
-        fault = self.sensor_fault(t)
-        measured = self._measure(chi1, chi2, t)[:, :3]
-        out = {
-            "time": t.copy(),
-            "state": x.copy(),
-            "chi1": chi1,
-            "chi2": chi2.copy(),
-            "output": chi1,
-            "reference": ref,
-            "tracking_error": chi1 - ref,
-            "airspeed": a.airspeed,
-            "gust": wind,
-            "fault": fault,
-            "measured_attitude": measured,
-            "d1": d1,
-            "d2": d2,
-            "disturbance": d2_injected,
-        }
+        out = self._truth_of(self._observed().copy(), self._reference(self.step_count)[:, 0].copy())
         if rows is None:
             return out
         rows = np.asarray(rows, dtype=int)
         return {k: v[rows] for k, v in out.items()}
 
+    def _truth_of(self, row: np.ndarray, reference: np.ndarray, error: np.ndarray | None = None
+                  ) -> dict[str, np.ndarray]:
+        """The truth dict of the kernel's rows (N, TRUTH_SIZE) (views of ``row``), chi1d (N, 3) and the
+        tracking error chi1 - chi1d (computed here if not given)."""
+        chi1 = row[:, 0:3]
+        return {
+            "time": self.t.copy(),
+            "state": self.x.copy(),
+            "chi1": chi1,
+            "chi2": self.x[:, 9:12].copy(),
+            "output": chi1,
+            "reference": reference,
+            "tracking_error": chi1 - reference if error is None else error,
+            "airspeed": row[:, 3],
+            "gust": row[:, 4:7],
+            "fault": row[:, 10:13],
+            "measured_attitude": row[:, 13:16],
+            "d1": row[:, 16:19],
+            "d2": row[:, 19:22],
+            "disturbance": row[:, 7:10],
+        }
+
     # ---------------------------------------------------------------- one control period
 
-    def _derivatives(self, x: np.ndarray, u: np.ndarray, wind: np.ndarray, d2: np.ndarray) -> np.ndarray:
-        """:func:`plant.derivatives` (autothrottle thrust), by its compiled twin when kernels are on."""
-        if not self.use_kernel:
-            return plant.derivatives(x, u, wind, d2, self.params)
-        from uavgym.kernels import fixed_wing as kernel
-
-        out = np.empty_like(x)
-        kernel.derivatives_batch(np.ascontiguousarray(x), np.ascontiguousarray(u), np.ascontiguousarray(wind),
-                                 np.ascontiguousarray(d2), kernel.pack(self.params),
-                                 plant.inverse_inertia(self.params), out)
-        return out
-
-    def _integrate_kernel(self, applied: np.ndarray, held: np.ndarray, t0: np.ndarray) -> np.ndarray:
-        """The compiled twin of the RK4 period (:mod:`uavgym.kernels.fixed_wing`)."""
-        from uavgym.kernels import fixed_wing as kernel
-
-        n = self.num_envs
-        gust = self.gust.params if self.gust is not None else np.zeros((n, 4))
-        duration = self.gust.spec.duration if self.gust is not None else 0.0
-        sines = (np.ascontiguousarray(np.stack([d.params for d in self.d2], axis=1)) if self.d2
-                 else np.zeros((n, 0, 3, 3)))
-        out = np.empty_like(self.x)
-        with np.errstate(all="ignore"):
-            kernel.integrate_fixed_wing(np.ascontiguousarray(self.x), np.ascontiguousarray(applied),
-                                        np.ascontiguousarray(held), np.ascontiguousarray(gust), float(duration),
-                                        sines, np.ascontiguousarray(t0, dtype=float), self.dt, self.substeps,
-                                        kernel.pack(self.params), plant.inverse_inertia(self.params), out)
-        return out
-
     def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """Apply control moments (N, 3) (N m) for one control period.
+        """Apply control moments (N, 3) (N m) for one control period (:func:`uavgym.kernels.fixed_wing.step`).
 
         :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
             truncated (N,), and the truth after the step plus ``applied_input`` (the saturated command),
             ``commanded_input``, ``saturated`` (input at its limit) and ``output_saturated`` (measured
             attitude at its limit).
         """
-        command = np.asarray(command, dtype=float)
-        if command.shape != (self.num_envs, 3):
-            raise ValueError(f"command must have shape {(self.num_envs, 3)}, got {command.shape}")
-        applied = saturate(command, self.limit)
-        sat_mask = saturated(command, self.limit)
-        held = self._held_wind()
-        t0 = self.t
-        p = self.params
-
-        if self.use_kernel:
-            x_new = self._integrate_kernel(applied, held, t0)
+        command = np.ascontiguousarray(command, dtype=float)
+        n = self.num_envs
+        if command.shape != (n, 3):
+            raise ValueError(f"command must have shape {(n, 3)}, got {command.shape}")
+        a, turbulence = self._kernel_args, self.turbulence
+        step_count = self.step_count + 1
+        t1 = step_count * self.dt
+        reference = self._reference(step_count)
+        if turbulence is not None:
+            dryden = (turbulence.state, turbulence.period_noise(), turbulence.sigma)
+            dryden_out = np.empty((n, 3, 2))
         else:
-            def f(x: np.ndarray, tau: float) -> np.ndarray:
-                s = t0 + tau
-                return plant.derivatives(x, applied, self.wind(s, held), self.disturbance_d2(s), p)
+            dryden, dryden_out = self._no_dryden, self._no_dryden[0]
+        x_new, applied, error, held_next = np.empty((n, 12)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+        sat_mask, code, effort = np.empty((n, 3), dtype=bool), np.empty(n, dtype=np.int64), np.empty(n)
+        row, obs = np.empty((n, self._kernel.TRUTH_SIZE)), np.empty((n, OBS_SIZE), dtype=np.float32)
+        noise = self.noise.at(step_count) if self.noise is not None else self._no_noise
+        # the per-copy arguments of the kernel (rows split over threads), then its constants
+        copies = (self.x, command, self.t, t1, self._held_wind(), a["gust"], a["sines"], a["steps"], *dryden,
+                  a["fault"], noise, reference, x_new, applied, sat_mask, effort, code, error, held_next, dryden_out,
+                  row, obs)
+        constants = (self.limit, a["duration"], a["step_time"], a["has_step"], turbulence is not None, a["fault_rate"],
+                     a["fault_start"], a["has_fault"], a["output_limit"], a["has_output_limit"], self.noise is not None,
+                     self.spec.input_low, self.spec.input_high, OBS_SCALE, FINE_SCALE, ENVELOPE, a["P"], a["K"],
+                     a["Ji"], a["P0"], a["C0"], a["nominal"], self._dryden_filter, self.dt, self.substeps)
 
-            with np.errstate(all="ignore"):
-                x_new = integrate_zoh(f, self.x, self.dt, self.substeps)
-        if self.turbulence is not None:
-            self.turbulence.advance()
-        self.step_count = self.step_count + 1
-        self.t = self.step_count * self.dt
+        def run(rows: slice) -> None:
+            self._kernel.step(*(v[rows] for v in copies), *constants)
+
+        with _quiet():
+            if self.threads > 1:
+                kernels.for_row_chunks(run, n, self.threads)
+            else:
+                self._kernel.step(*copies, *constants)
+        if turbulence is not None:
+            turbulence.take_period(dryden_out)
+        self.step_count = step_count
+        self.t = t1
         self.x = x_new
         self.last_input = applied
-        self.first = np.zeros(self.num_envs, dtype=bool)
-
-        with np.errstate(all="ignore"):
-            info = self.truth()
-        finite = np.isfinite(x_new).all(axis=1) & np.isfinite(info["chi1"]).all(axis=1)
-        angles = np.nan_to_num(np.abs(info["chi1"][:, :2]), nan=np.inf)
-        rates = np.nan_to_num(np.abs(x_new[:, 9:12]), nan=np.inf)
-        airspeed = np.nan_to_num(info["airspeed"], nan=0.0)
-        bank = np.nan_to_num(np.abs(info["chi1"][:, 2]), nan=np.inf)
-        code = np.where(~finite, 1, np.where((angles > plant.MAX_AERO_ANGLE).any(axis=1), 2,
-                        np.where(airspeed < plant.MIN_AIRSPEED, 3, np.where((rates > plant.MAX_RATE).any(axis=1), 4,
-                                                                            np.where(bank > plant.MAX_BANK, 5, 0)))))
-        truncated = self.step_count >= self.scenario.num_steps
-
-        rw = self.reward_weights
-        reward = rw(info["tracking_error"], np.mean((applied / self.limit) ** 2, axis=1), sat_mask, code)
-        out_sat = (np.zeros((self.num_envs, 3), dtype=bool) if self.output_limit is None else
-                   saturated(info["chi1"] + info["fault"], self.output_limit))
-        info.update(applied_input=applied, commanded_input=command.copy(), saturated=sat_mask,
-                    output_saturated=out_sat)
+        self.first = np.zeros(n, dtype=bool)
+        self._held_now, self._observed_now, self._reference_now, self._now_key = held_next, row, reference, t1
+        self._keep_observation(obs)
+        truncated = step_count >= self.scenario.num_steps
+        reward = self.reward_weights(error, effort, sat_mask, code)
+        info = self._truth_of(row, reference[:, 0].copy(), error)
+        info.update(applied_input=applied.copy(), commanded_input=command.copy(), saturated=sat_mask,
+                    output_saturated=row[:, 28:31] > 0.5)
         return reward, code, truncated, info
 
 

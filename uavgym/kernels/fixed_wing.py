@@ -1,150 +1,350 @@
-"""Kernel of the fixed-wing plant: RK4 over one control period with the moment held.
+"""Kernel of the fixed-wing env: its whole control period, one copy at a time, compiled with numba.
 
-Numpy twin (the specification; ``tests/test_fixed_wing.py`` compares the two to 1e-12):
-:func:`integrate_fixed_wing` is :func:`uavgym.integrators.integrate_zoh` over
-:func:`uavgym.plants.fixed_wing.derivatives` with the 1-cosine gust and paper 001's d2 evaluated at each RK4
-stage's time and the Dryden gust held, as :meth:`uavgym.envs.fixed_wing.FixedWingBatch.step` calls it. It
-repeats the twin's arithmetic one copy at a time. Importing this module imports numba.
+The physics is not written here. The elementwise functions of :mod:`uavgym.plants.fixed_wing`
+(:func:`~uavgym.plants.fixed_wing.relative_wind`, :func:`~uavgym.plants.fixed_wing.wind_axis_angles`,
+:func:`~uavgym.plants.fixed_wing.throttle`, :func:`~uavgym.plants.fixed_wing.rates`,
+:func:`~uavgym.plants.fixed_wing.isa_density`) and of :mod:`uavgym.plants.fixed_wing_model` (the nominal
+model's ``*_terms``) are compiled for one copy as they stand; numpy runs the same functions on batches. What
+this module adds, per copy: the effects at a time (the 1-cosine gust, d2's sinusoids and step, the erf sensor
+fault, one period of the Dryden filters), the RK4 over one control period (the arithmetic of
+:func:`uavgym.integrators.integrate_zoh`, with the 1-cosine gust and d2 at each stage's time and the Dryden gust
+held), the truth and the measurement, the termination code and the observation
+(:meth:`uavgym.envs.fixed_wing.FixedWingBatch.step` says what each is).
+
+Every function is made by :func:`uavgym.kernels.njit`: compiled with kernels on, the very same functions run
+as Python with kernels off (``UAVGYM_NUMBA=0`` or no numba), so there is one path and one source. The
+saturation is :func:`uavgym.kernels.scalar.clip`.
+``tests/test_fixed_wing.py`` compares the compiled run with the Python run, and :func:`integrate` with
+:func:`uavgym.integrators.integrate_zoh` over :func:`uavgym.plants.fixed_wing.derivatives`.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
-from functools import lru_cache
+import os
+from pathlib import Path
 
 import numpy as np
 
-from uavgym.kernels import njit
-from uavgym.plants.fixed_wing import GRAVITY, FixedWingParams, trim
+from uavgym import kernels
+from uavgym.kernels import njit, scalar
+from uavgym.kernels.scalar import clip
+from uavgym.plants import fixed_wing as plant
+from uavgym.plants import fixed_wing_model as model
 
 
-@lru_cache(maxsize=32)
-def pack(params: FixedWingParams) -> np.ndarray:
-    """The airframe as the flat float array the kernel reads (order: see :func:`derivatives`), cached per
-    params (do not write to it)."""
-    p = params
-    return np.array([
-        p.mass, p.wing_area, p.span, p.chord, p.CL0, p.CL_alpha, p.CD0, np.pi * p.oswald * p.aspect_ratio,
-        p.CY_beta, p.Cm0, p.Cm_alpha, p.Cm_q, p.Cl_beta, p.Cl_p, p.Cl_r, p.Cn_beta, p.Cn_p, p.Cn_r,
-        p.inertia[0], p.inertia[1], p.inertia[2], p.inertia[3], trim(p).thrust, p.throttle_gain,
-        p.trim_airspeed, p.thrust_max,
-    ])
+def _stamp_cache_with_the_sources_it_calls() -> None:
+    """Make numba's on-disk cache of this module's kernels go stale when the source of a function they call in
+    another file changes (the plant, the model, :mod:`uavgym.kernels.scalar`), not only when this file does:
+    numba stamps a cached function with its own file only, and a cached kernel carries the compiled code of
+    the functions it calls."""
+    from numba.core.caching import CacheImpl, InTreeCacheLocator
+
+    here = os.path.abspath(__file__)
+    sources = tuple(os.path.abspath(f) for f in (__file__, plant.__file__, model.__file__, scalar.__file__))
+
+    class PlantStampedLocator(InTreeCacheLocator):
+        def get_source_stamp(self):
+            return tuple(hashlib.sha256(Path(path).read_bytes()).hexdigest() for path in sources)
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            return super().from_function(py_func, py_file) if os.path.abspath(py_file) == here else None
+
+    if not any(c.__name__ == PlantStampedLocator.__name__ for c in CacheImpl._locator_classes):
+        CacheImpl._locator_classes.insert(0, PlantStampedLocator)
 
 
-@njit
-def derivatives(x, m, g, d2, P, Ji, out):
-    """x_dot of one copy into ``out`` (12,): states ``x`` (12,), moments ``m``, gust ``g``, d2 (3,) each."""
-    mass, S, b, c = P[0], P[1], P[2], P[3]
-    u, v, w = x[3], x[4], x[5]
-    ur, vr, wr = u - g[0], v - g[1], w - g[2]
-    va = math.sqrt(ur * ur + vr * vr + wr * wr)
-    alpha = math.atan2(wr, ur)
-    beta = math.asin(min(max(vr / va, -1.0), 1.0))
-    T = min(max(P[22] + mass * P[23] * (P[24] - va), 0.0), P[25])
-    temperature = 288.15 - 0.0065 * (-x[2])
-    rho = 1.225 * (temperature / 288.15) ** (9.80665 / (287.053 * 0.0065) - 1.0)
-    qs = 0.5 * rho * va**2 * S
-    CL = P[4] + P[5] * alpha
-    D = qs * (P[6] + CL**2 / P[7])
-    Y = qs * P[8] * beta
-    L = qs * CL
-    ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
-    phi, theta, psi = x[6], x[7], x[8]
-    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
-    mg = mass * GRAVITY
-    fx = -ca * cb * D - ca * sb * Y + sa * L + T - mg * st
-    fy = -sb * D + cb * Y + mg * sf * ct
-    fz = -sa * cb * D - sa * sb * Y - ca * L + mg * cf * ct
-    pr, qr, rr = x[9], x[10], x[11]
-    hb, hc = b / (2.0 * va), c / (2.0 * va)
-    la = qs * b * (P[12] * beta + P[13] * hb * pr + P[14] * hb * rr)
-    ma = qs * c * (P[9] + P[10] * alpha + P[11] * hc * qr)
-    na = qs * b * (P[15] * beta + P[16] * hb * pr + P[17] * hb * rr)
-    jx, jy, jz, jxz = P[18], P[19], P[20], P[21]
-    hx, hy, hz = jx * pr - jxz * rr, jy * qr, jz * rr - jxz * pr
-    mx = la + m[0] - (qr * hz - rr * hy)
-    my = ma + m[1] - (rr * hx - pr * hz)
-    mz = na + m[2] - (pr * hy - qr * hx)
-    out[0] = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
-    out[1] = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
-    out[2] = -st * u + sf * ct * v + cf * ct * w
-    out[3] = rr * v - qr * w + fx / mass
-    out[4] = pr * w - rr * u + fy / mass
-    out[5] = qr * u - pr * v + fz / mass
-    tt = st / ct
-    out[6] = pr + tt * (qr * sf + rr * cf)
-    out[7] = qr * cf - rr * sf
-    out[8] = (qr * sf + rr * cf) / ct
-    out[9] = Ji[0, 0] * mx + Ji[0, 2] * mz + d2[0]
-    out[10] = Ji[1, 1] * my + d2[1]
-    out[11] = Ji[2, 0] * mx + Ji[2, 2] * mz + d2[2]
+if kernels.enabled():
+    _stamp_cache_with_the_sources_it_calls()
+
+
+_relative_wind = njit(plant.relative_wind)
+_wind_axis_angles = njit(plant.wind_axis_angles)
+_throttle = njit(plant.throttle)
+_rates = njit(plant.rates)
+_isa_density = njit(plant.isa_density)
+_g1_terms = njit(model.g1_terms)
+_f1_terms = njit(model.f1_terms)
+_aero_moment_terms = njit(model.aero_moment_terms)
+_f2_terms = njit(model.f2_terms)
+
+TRUTH_SIZE = 31
+"""Length of one copy's row written by :func:`observe`."""
+
+RATE_STEP = 1e-6
+"""Time step (s) of the central difference that gives the plant's true chi1_dot for the truth."""
+
+
+# Copies are addressed by their row in the batch arrays (no per-copy array views: in a compiled loop a view
+# costs as much as the arithmetic it serves); ``E`` is a scratch (2, 3) array: row 0 the gust, row 1 d2.
 
 
 @njit
-def _effects(s, held, gust, duration, sines, g, d2):
-    """The gust ``g`` and d2 ``d2`` (3,) of one copy at time ``s``: held turbulence plus the 1-cosine gust
-    (``gust`` = (A_u, A_v, A_w, t0), ignored when ``duration`` <= 0), and the sum of the d2 sinusoids
-    ``sines`` (S, 3, 3): rows amplitude, frequency, phase."""
+def derivatives(x, row, moment, m_row, E, P, K, Ji, out, out_row):
+    """:func:`uavgym.plants.fixed_wing.derivatives` (autothrottle thrust) of the state ``x[row]`` (12,) with the
+    moment ``moment[m_row]`` (3,), the gust ``E[0]`` and d2 ``E[1]`` into ``out[out_row]``; ``P`` / ``K`` the
+    airframe's :func:`~uavgym.plants.fixed_wing.aero_constants` / :func:`~uavgym.plants.fixed_wing.throttle_constants`,
+    ``Ji`` = J^-1."""
+    va, alpha, beta = _relative_wind(x[row, 3], x[row, 4], x[row, 5], E[0, 0], E[0, 1], E[0, 2])
+    r = _rates(x[row, 3], x[row, 4], x[row, 5], x[row, 6], x[row, 7], x[row, 8], x[row, 9], x[row, 10], x[row, 11],
+               moment[m_row, 0], moment[m_row, 1], moment[m_row, 2], E[1, 0], E[1, 1], E[1, 2], va, alpha, beta,
+               _throttle(va, K), _isa_density(-x[row, 2]), P, Ji)
+    for c in range(12):
+        out[out_row, c] = r[c]
+
+
+@njit
+def gust_at(s, i, held, gust, duration, E):
+    """The body-axis gust ``E[0]`` (m/s) of copy ``i`` at time ``s`` (s): the held Dryden gust ``held[i]`` plus
+    the 1-cosine gust A (1 - cos(2 pi (s - t0) / T)) / 2 inside it (``gust[i]`` = (A_u, A_v, A_w, t0), T =
+    ``duration``, none when ``duration`` <= 0; :class:`uavgym.effects.turbulence.DiscreteGust`)."""
     shape = 0.0
     if duration > 0.0:
-        z = (s - gust[3]) / duration
+        z = (s - gust[i, 3]) / duration
         if z >= 0.0 and z <= 1.0:
             shape = 0.5 * (1.0 - math.cos(2.0 * np.pi * z))
     for k in range(3):
-        g[k] = held[k] + gust[k] * shape if duration > 0.0 else held[k]
-        total = 0.0
-        for j in range(sines.shape[0]):
-            total = total + sines[j, 0, k] * math.sin(sines[j, 1, k] * s + sines[j, 2, k])
-        d2[k] = total
+        E[0, k] = held[i, k] + gust[i, k] * shape if duration > 0.0 else held[i, k]
 
 
 @njit
-def integrate_fixed_wing(x, moment, held, gust, duration, sines, t0, period, substeps, P, Ji, out):
-    """Advance every copy over one control period: ``substeps`` RK4 steps with ``moment`` held.
+def d2_at(s, i, sines, steps, step_time, has_step, E):
+    """Paper 001's d2 ``E[1]`` (rad/s^2) of copy ``i`` at time ``s`` (s): sum_j a_j sin(w_j s + phi_j) over its
+    sinusoids ``sines[i]`` (S, 3, 3) (rows amplitude, frequency, phase;
+    :class:`uavgym.effects.disturbances.SinusoidalDisturbance`) plus, with ``has_step``, the step heights
+    ``steps[i]`` from the instants ``step_time`` on (:class:`~uavgym.effects.disturbances.StepDisturbance`)."""
+    for k in range(3):
+        total = 0.0
+        for j in range(sines.shape[1]):
+            total = total + sines[i, j, 0, k] * math.sin(sines[i, j, 1, k] * s + sines[i, j, 2, k])
+        if has_step:
+            total = total + (steps[i, k] if s >= step_time[k] - 1e-12 else 0.0)
+        E[1, k] = total
 
-    :param x: states (N, 12) at the start of the period
-    :param moment: applied (saturated) moments (N, 3)
-    :param held: the Dryden gust held over the period (N, 3)
-    :param gust: per-copy 1-cosine gust parameters (N, 4) (A_u, A_v, A_w, t0)
-    :param duration: the gust's duration (s); <= 0 for no 1-cosine gust
-    :param sines: per-copy d2 sinusoids (N, S, 3, 3)
-    :param t0: the copies' times at the start of the period (N,)
-    :param P: :func:`pack` of the airframe
-    :param Ji: :func:`uavgym.plants.fixed_wing.inverse_inertia`
-    :param out: (N, 12) array that receives the states at the end of the period
-    """
+
+@njit
+def integrate(x, i, moment, held, gust, duration, sines, steps, step_time, has_step, t0, period, substeps, P, K,
+              Ji, out, W, E):
+    """Copy ``i`` over one control period: ``substeps`` RK4 steps from ``x[i]`` at time ``t0`` (s) with
+    ``moment[i]`` held (:func:`uavgym.integrators.integrate_zoh`'s arithmetic; the effects of
+    :func:`gust_at` and :func:`d2_at` at each stage's time), into ``out[i]``; ``W`` scratch (6, 12)."""
     h = period / substeps
     sixth = h / 6.0
-    xs, xk = np.empty(12), np.empty(12)
-    k1, k2, k3, k4 = np.empty(12), np.empty(12), np.empty(12), np.empty(12)
-    g, d2 = np.empty(3), np.empty(3)
-    for i in range(x.shape[0]):
+    for c in range(12):
+        W[0, c] = x[i, c]
+    for step in range(substeps):
+        tau = step * h
+        gust_at(t0 + tau, i, held, gust, duration, E)
+        d2_at(t0 + tau, i, sines, steps, step_time, has_step, E)
+        derivatives(W, 0, moment, i, E, P, K, Ji, W, 2)
         for c in range(12):
-            xs[c] = x[i, c]
-        for step in range(substeps):
-            tau = step * h
-            _effects(t0[i] + tau, held[i], gust[i], duration, sines[i], g, d2)
-            derivatives(xs, moment[i], g, d2, P, Ji, k1)
-            for c in range(12):
-                xk[c] = xs[c] + 0.5 * h * k1[c]
-            _effects(t0[i] + (tau + 0.5 * h), held[i], gust[i], duration, sines[i], g, d2)
-            derivatives(xk, moment[i], g, d2, P, Ji, k2)
-            for c in range(12):
-                xk[c] = xs[c] + 0.5 * h * k2[c]
-            derivatives(xk, moment[i], g, d2, P, Ji, k3)
-            for c in range(12):
-                xk[c] = xs[c] + h * k3[c]
-            _effects(t0[i] + (tau + h), held[i], gust[i], duration, sines[i], g, d2)
-            derivatives(xk, moment[i], g, d2, P, Ji, k4)
-            for c in range(12):
-                xs[c] = xs[c] + sixth * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c])
+            W[1, c] = W[0, c] + 0.5 * h * W[2, c]
+        gust_at(t0 + (tau + 0.5 * h), i, held, gust, duration, E)
+        d2_at(t0 + (tau + 0.5 * h), i, sines, steps, step_time, has_step, E)
+        derivatives(W, 1, moment, i, E, P, K, Ji, W, 3)
         for c in range(12):
-            out[i, c] = xs[c]
+            W[1, c] = W[0, c] + 0.5 * h * W[3, c]
+        derivatives(W, 1, moment, i, E, P, K, Ji, W, 4)
+        for c in range(12):
+            W[1, c] = W[0, c] + h * W[4, c]
+        gust_at(t0 + (tau + h), i, held, gust, duration, E)
+        d2_at(t0 + (tau + h), i, sines, steps, step_time, has_step, E)
+        derivatives(W, 1, moment, i, E, P, K, Ji, W, 5)
+        for c in range(12):
+            W[0, c] = W[0, c] + sixth * (W[2, c] + 2.0 * W[3, c] + 2.0 * W[4, c] + W[5, c])
+    for c in range(12):
+        out[i, c] = W[0, c]
 
 
 @njit
-def derivatives_batch(x, moment, gust, d2, P, Ji, out):
-    """:func:`uavgym.plants.fixed_wing.derivatives` of every copy (N, 12) into ``out``, thrust from the
-    autothrottle."""
+def dryden_period(i, state, noise, Phi, chol, out):
+    """One control period of copy ``i``'s Dryden filters (:class:`uavgym.effects.turbulence.DrydenTurbulenceState`):
+    ``out[i, a] = Phi[a] state[i, a] + chol[a] noise[i, a]`` per axis a, states (N, 3, 2)."""
+    for a in range(3):
+        for j in range(2):
+            out[i, a, j] = ((Phi[a, j, 0] * state[i, a, 0] + Phi[a, j, 1] * state[i, a, 1])
+                            + (chol[a, j, 0] * noise[i, a, 0] + chol[a, j, 1] * noise[i, a, 1]))
+
+
+@njit
+def dryden_gust(i, state, sigma, C, out):
+    """The gust ``out[i]`` (3,) (m/s) of copy ``i``'s Dryden filter states (N, 3, 2):
+    ``sigma[i, a] (C[a] . state[i, a])``."""
+    for a in range(3):
+        out[i, a] = sigma[i, a] * (C[a, 0] * state[i, a, 0] + C[a, 1] * state[i, a, 1])
+
+
+@njit
+def _wrap(angle):
+    """The angle in [-pi, pi)."""
+    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@njit
+def _attitude(x, row, E):
+    """chi1 = (alpha, beta, mu) of the state ``x[row]`` in the gust ``E[0]``."""
+    va, alpha, beta = _relative_wind(x[row, 3], x[row, 4], x[row, 5], E[0, 0], E[0, 1], E[0, 2])
+    mu, _ = _wind_axis_angles(alpha, beta, x[row, 6], x[row, 7])
+    return alpha, beta, mu
+
+
+@njit
+def observe(x, i, u, t, held, gust, duration, sines, steps, step_time, has_step, fault, fault_rate, fault_start,
+            has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0, nominal, W, E, out):
+    """Truth and measurement of copy ``i`` at time ``t`` (s), state ``x[i]``, input ``u[i]`` held (its
+    :meth:`~uavgym.envs.fixed_wing.FixedWingBatch.truth` and
+    :meth:`~uavgym.envs.fixed_wing.FixedWingBatch.measurement`).
+
+    ``held[i]`` the Dryden gust held now; ``fault[i]`` (3,) the erf fault's amplitudes,
+    s_k = A_k erf(k_k max(t - t0, 0)) (:class:`uavgym.effects.faults.ErfSensorFault`); ``noise[i]`` (6,) the
+    measurement noise now; ``P0``, ``C0`` and ``nominal`` = (V_0, rho_0, T_0): the controllers' model
+    (:class:`~uavgym.plants.fixed_wing_model.FixedWingModel`); ``W`` scratch (6, 12). Writes ``out[i]``
+    (:data:`TRUTH_SIZE`,): chi1 (3), airspeed, gust (3), d2 injected (3), fault s (3), measured attitude
+    sat1(chi1 + s) (3), d1 (3), lumped d2 (3), y = [sat1(chi1 + n1 + s), chi2 + n2] (6), and 1.0 where
+    chi1 + s is at its output limit (3), else 0.0.
+
+    The lumped disturbances: d1 = chi1_dot - f1_0(chi1) - g1(chi1) chi2 and
+    d2 = chi2_dot - f2_0(chi1, chi2) - g2 u, chi1_dot the central difference of chi1 along x_dot over
+    +-:data:`RATE_STEP` (the gust at t +- h, the Dryden gust held).
+    """
+    gust_at(t, i, held, gust, duration, E)
+    d2_at(t, i, sines, steps, step_time, has_step, E)
+    for k in range(3):
+        out[i, 4 + k], out[i, 7 + k] = E[0, k], E[1, k]
+    va, alpha, beta = _relative_wind(x[i, 3], x[i, 4], x[i, 5], E[0, 0], E[0, 1], E[0, 2])
+    mu, _ = _wind_axis_angles(alpha, beta, x[i, 6], x[i, 7])
+    out[i, 0], out[i, 1], out[i, 2], out[i, 3] = alpha, beta, mu, va
+    derivatives(x, i, u, i, E, P, K, Ji, W, 0)
+    h = RATE_STEP
+    for c in range(12):
+        W[1, c] = x[i, c] + h * W[0, c]
+        W[2, c] = x[i, c] - h * W[0, c]
+    gust_at(t + h, i, held, gust, duration, E)
+    ahead = _attitude(W, 1, E)
+    gust_at(t - h, i, held, gust, duration, E)
+    behind = _attitude(W, 2, E)
+    pr, qr, rr = x[i, 9], x[i, 10], x[i, 11]
+    f1 = _f1_terms(alpha, beta, mu, nominal[0], nominal[1], nominal[2], 0.0, P0)
+    g00, g02, g10, g12, g20, g22 = _g1_terms(alpha, beta)
+    # g1 chi2 and g2 u as full matrix products, zero and unit entries included (as g1(chi1) @ chi2 and g2 @ u)
+    g1chi2 = ((g00 * pr + 1.0 * qr) + g02 * rr, (g10 * pr + 0.0 * qr) + g12 * rr, (g20 * pr + 0.0 * qr) + g22 * rr)
+    La, Ma, Na = _aero_moment_terms(alpha, beta, pr, qr, rr, nominal[0], nominal[1], P0)
+    f2 = _f2_terms(pr, qr, rr, La, Ma, Na, C0)
+    u0, u1, u2 = u[i, 0], u[i, 1], u[i, 2]
+    g2u = ((C0[2] * u0 + 0.0 * u1) + C0[3] * u2, (0.0 * u0 + C0[6] * u1) + 0.0 * u2,
+           (C0[3] * u0 + 0.0 * u1) + C0[8] * u2)
+    for k in range(3):
+        s = fault[i, k] * math.erf(fault_rate[k] * max(t - fault_start, 0.0)) if has_fault else 0.0
+        out[i, 10 + k] = s
+        seen = out[i, k] + s
+        out[i, 13 + k] = clip(seen, output_limit[k]) if has_output_limit else seen
+        out[i, 28 + k] = 1.0 if has_output_limit and abs(seen) >= output_limit[k] else 0.0
+        out[i, 16 + k] = (_wrap(ahead[k] - behind[k]) / (2 * h) - f1[k]) - g1chi2[k]
+        out[i, 19 + k] = (W[0, 9 + k] - f2[k]) - g2u[k]
+        if has_noise:
+            noisy = (out[i, k] + noise[i, k]) + s
+            out[i, 22 + k] = clip(noisy, output_limit[k]) if has_output_limit else noisy
+            out[i, 25 + k] = x[i, 9 + k] + noise[i, 3 + k]
+        else:
+            out[i, 22 + k] = out[i, 13 + k]
+            out[i, 25 + k] = x[i, 9 + k]
+
+
+@njit
+def observe_batch(x, u, t, held, gust, duration, sines, steps, step_time, has_step, fault, fault_rate,
+                  fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0,
+                  nominal, out):
+    """:func:`observe` of every copy (per-copy arrays with a leading N) into ``out`` (N, :data:`TRUTH_SIZE`)."""
+    W, E = np.empty((6, 12)), np.empty((2, 3))
     for i in range(x.shape[0]):
-        derivatives(x[i], moment[i], gust[i], d2[i], P, Ji, out[i])
+        observe(x, i, u, t[i], held, gust, duration, sines, steps, step_time, has_step, fault, fault_rate,
+                fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0, nominal,
+                W, E, out)
+
+
+@njit
+def observation(y, i, col, reference, last_input, input_low, input_high, obs_scale, fine_scale, out):
+    """The float32 observation ``out[i]`` (18,) of copy ``i``'s measurement y = ``y[i, col:col + 6]``:
+    [y, chi1d, y_1 - chi1d] / ``obs_scale`` (12), the last input ``last_input[i]`` mapped onto [-1, 1] from
+    [``input_low``, ``input_high``] (:meth:`uavgym.control.ControlSpec.normalize`),
+    asinh((y_1 - chi1d) / ``fine_scale``) (:func:`uavgym.scaling.fine_error`); chi1d = ``reference[i, 0]``."""
+    for k in range(3):
+        seen = y[i, col + k] - reference[i, 0, k]
+        out[i, k] = np.float32(y[i, col + k] / obs_scale[k])
+        out[i, 3 + k] = np.float32(y[i, col + 3 + k] / obs_scale[3 + k])
+        out[i, 6 + k] = np.float32(reference[i, 0, k] / obs_scale[6 + k])
+        out[i, 9 + k] = np.float32(seen / obs_scale[9 + k])
+        out[i, 12 + k] = np.float32(2.0 * (last_input[i, k] - input_low[k]) / (input_high[k] - input_low[k]) - 1.0)
+        out[i, 15 + k] = np.float32(np.arcsinh(seen / fine_scale[k]))
+
+
+@njit
+def observation_batch(y, reference, last_input, input_low, input_high, obs_scale, fine_scale, out):
+    """:func:`observation` of every copy: y (N, 6), the reference (N, 3, 3), the last input (N, 3), ``out``
+    (N, 18) float32."""
+    for i in range(y.shape[0]):
+        observation(y, i, 0, reference, last_input, input_low, input_high, obs_scale, fine_scale, out)
+
+
+@njit
+def step(x, command, t0, t1, held, gust, sines, steps, dryden_state, dryden_noise, dryden_sigma, fault, noise,
+         reference, x_out, applied, saturated, effort, code, error, held_out, dryden_out, truth, obs, limit, duration,
+         step_time, has_step, has_turbulence, fault_rate, fault_start, has_fault, output_limit, has_output_limit,
+         has_noise, input_low, input_high, obs_scale, fine_scale, envelope, P, K, Ji, P0, C0, nominal, dryden_filter,
+         period, substeps):
+    """One control period of every copy, as :meth:`uavgym.envs.fixed_wing.FixedWingBatch.step` describes it.
+
+    Per copy: the command (N, 3) saturated at ``limit`` (3,) and held; :func:`integrate` from the times
+    ``t0`` (N,) with the Dryden gust ``held`` (N, 3); the Dryden filters (``dryden_state`` (N, 3, 2), this
+    period's noise ``dryden_noise`` (N, 3, 2), ``dryden_sigma`` (N, 3)) moved one period on (with
+    ``has_turbulence``: into ``dryden_out``, their new gust into ``held_out``; else ``held_out`` = 0); then at
+    the times ``t1`` (N,) :func:`observe` into ``truth`` (N, :data:`TRUTH_SIZE`), the tracking error against
+    ``reference`` (N, 3, 3), the termination code (0 running, 1 non-finite, 2 |alpha| or |beta| beyond
+    ``envelope[0]``, 3 airspeed below ``envelope[1]``, 4 a body rate beyond ``envelope[2]``, 5 |mu| beyond
+    ``envelope[3]``), the effort mean((u / limit)^2) and :func:`observation` of the measurement into ``obs``.
+    The per-copy arrays (leading N) come first, then the constants; ``dryden_filter`` = (Phi, chol(Q_d), C)
+    of :meth:`uavgym.effects.turbulence.DrydenTurbulence.discrete`.
+    """
+    W, E = np.empty((6, 12)), np.empty((2, 3))
+    Phi, chol, C = dryden_filter
+    for i in range(x.shape[0]):
+        for k in range(3):
+            applied[i, k] = clip(command[i, k], limit[k])
+            saturated[i, k] = abs(command[i, k]) >= limit[k]
+        integrate(x, i, applied, held, gust, duration, sines, steps, step_time, has_step, t0[i], period, substeps,
+                  P, K, Ji, x_out, W, E)
+        if has_turbulence:
+            dryden_period(i, dryden_state, dryden_noise, Phi, chol, dryden_out)
+            dryden_gust(i, dryden_out, dryden_sigma, C, held_out)
+        else:
+            for k in range(3):
+                held_out[i, k] = 0.0
+        observe(x_out, i, applied, t1[i], held_out, gust, duration, sines, steps, step_time, has_step, fault,
+                fault_rate, fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0,
+                C0, nominal, W, E, truth)
+        finite = True
+        for c in range(12):
+            finite = finite and math.isfinite(x_out[i, c])
+        for k in range(3):
+            finite = finite and math.isfinite(truth[i, k])
+        if not finite:
+            code[i] = 1
+        elif abs(truth[i, 0]) > envelope[0] or abs(truth[i, 1]) > envelope[0]:
+            code[i] = 2
+        elif truth[i, 3] < envelope[1]:
+            code[i] = 3
+        elif abs(x_out[i, 9]) > envelope[2] or abs(x_out[i, 10]) > envelope[2] or abs(x_out[i, 11]) > envelope[2]:
+            code[i] = 4
+        elif abs(truth[i, 2]) > envelope[3]:
+            code[i] = 5
+        else:
+            code[i] = 0
+        total = 0.0
+        for k in range(3):
+            n = applied[i, k] / limit[k]
+            total = total + n * n
+            error[i, k] = truth[i, k] - reference[i, 0, k]
+        effort[i] = total / 3
+        observation(truth, i, 22, reference, applied, input_low, input_high, obs_scale, fine_scale, obs)

@@ -67,12 +67,12 @@ MAX_BANK = np.deg2rad(90.0)
 """|mu| above this (rad) ends an episode: the aircraft has rolled past knife-edge (upset; our choice)."""
 
 
-def isa_density(altitude: np.ndarray | float) -> np.ndarray:
+def isa_density(altitude: np.ndarray | float) -> np.ndarray | float:
     """ISA troposphere density (kg/m^3) at geometric altitude h (m), 0 <= h <= 11 km (ICAO Doc 7488):
     T = 288.15 - 0.0065 h K, rho = 1.225 (T / 288.15)^(g0 / (R lapse) - 1), g0 = 9.80665 m/s^2,
-    R = 287.053 J/(kg K); 0.9093 kg/m^3 at 3000 m."""
-    h = np.asarray(altitude, dtype=float)
-    temperature = 288.15 - 0.0065 * h
+    R = 287.053 J/(kg K); 0.9093 kg/m^3 at 3000 m. Elementwise: a float or an array (and compiled for a
+    float by :mod:`uavgym.kernels.fixed_wing`)."""
+    temperature = 288.15 - 0.0065 * altitude
     exponent = 9.80665 / (287.053 * 0.0065) - 1.0
     return 1.225 * (temperature / 288.15) ** exponent
 
@@ -179,24 +179,113 @@ class AirData(NamedTuple):
     density: np.ndarray
 
 
-def air_data(x: np.ndarray, gust: np.ndarray) -> AirData:
-    """V_a, alpha, beta, mu, gamma (air-relative, module docstring) and rho of states (N, 12) in gusts (N, 3).
+# The functions written "elementwise" below are the one source of the plant's arithmetic: they take floats
+# or equal-shaped arrays, so numpy runs them on whole batches here and numba compiles them for one copy in
+# :mod:`uavgym.kernels.fixed_wing` (they call no other function of this module, and read the airframe from
+# the flat arrays of :func:`aero_constants`).
 
-    mu and gamma from the last column of C_wn = C_wb C_bn, C_wb = C_bw^T applied to the body components of
-    the down axis, [-sin(theta), sin(phi) cos(theta), cos(phi) cos(theta)].
-    """
-    ur, vr, wr = x[:, 3] - gust[:, 0], x[:, 4] - gust[:, 1], x[:, 5] - gust[:, 2]
+
+def relative_wind(u: np.ndarray, v: np.ndarray, w: np.ndarray, gust_u: np.ndarray, gust_v: np.ndarray,
+                  gust_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(V_a, alpha, beta) of the air-relative velocity [u_r, v_r, w_r] = [u, v, w] - w_gust (module
+    docstring; Beard & McLain eq. 4.9): V_a = |.|, alpha = atan2(w_r, u_r), beta = asin(v_r / V_a).
+    Elementwise."""
+    ur, vr, wr = u - gust_u, v - gust_v, w - gust_w
     va = np.sqrt(ur * ur + vr * vr + wr * wr)
     alpha = np.arctan2(wr, ur)
-    beta = np.arcsin(np.clip(vr / va, -1.0, 1.0))
+    beta = np.arcsin(np.minimum(np.maximum(vr / va, -1.0), 1.0))
+    return va, alpha, beta
+
+
+def wind_axis_angles(alpha: np.ndarray, beta: np.ndarray, phi: np.ndarray, theta: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """(mu, gamma) from the last column of C_wn = C_wb C_bn, C_wb = C_bw^T applied to the body components of
+    the down axis, [-sin(theta), sin(phi) cos(theta), cos(phi) cos(theta)] (module docstring). Elementwise."""
     ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
-    phi, theta = x[:, 6], x[:, 7]
     g0, g1, g2 = -np.sin(theta), np.sin(phi) * np.cos(theta), np.cos(phi) * np.cos(theta)
     c02 = ca * cb * g0 + sb * g1 + sa * cb * g2
     c12 = -ca * sb * g0 + cb * g1 - sa * sb * g2
     c22 = -sa * g0 + ca * g2
-    mu = np.arctan2(c12, c22)
-    gamma = -np.arcsin(np.clip(c02, -1.0, 1.0))
+    return np.arctan2(c12, c22), -np.arcsin(np.minimum(np.maximum(c02, -1.0), 1.0))
+
+
+def throttle(airspeed: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """The autothrottle T = clip(T_trim + m k_V (V_ref - V_a), 0, T_max) (N) (our choice, module docstring)
+    with ``K`` = :func:`throttle_constants` (T_trim, m, k_V, V_ref, T_max). Elementwise."""
+    return np.minimum(np.maximum(K[0] + K[1] * K[2] * (K[3] - airspeed), 0.0), K[4])
+
+
+def rates(u, v, w, phi, theta, psi, p, q, r, moment_l, moment_m, moment_n, d2_p, d2_q, d2_r, airspeed, alpha,
+          beta, thrust, density, P, Ji):
+    """x_dot (12 values) of the 6-DOF model (module docstring) for the body velocity ``u, v, w`` (m/s), Euler
+    angles (rad), body rates ``p, q, r`` (rad/s), the applied control moments (N m), d2 (rad/s^2), the air
+    data (:func:`relative_wind`), the thrust (N), the density (kg/m^3), ``P`` = :func:`aero_constants` and
+    ``Ji`` = J^-1. The rotations are written out (C_bw of [-D, Y, -L], the last row of C_nb for gravity,
+    C_nb for the position rate) rather than built as matrices. Elementwise."""
+    mass, S, b, c = P[0], P[1], P[2], P[3]
+    va = airspeed
+    qs = 0.5 * density * va**2 * S
+    CL = P[4] + P[5] * alpha
+    D = qs * (P[6] + CL**2 / P[7])
+    Y = qs * P[8] * beta
+    L = qs * CL
+    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    mg = mass * GRAVITY
+    # F_b = C_bw [-D, Y, -L] + [T, 0, 0] + C_bn [0, 0, m g]
+    fx = -ca * cb * D - ca * sb * Y + sa * L + thrust - mg * st
+    fy = -sb * D + cb * Y + mg * sf * ct
+    fz = -sa * cb * D - sa * sb * Y - ca * L + mg * cf * ct
+    hb, hc = b / (2.0 * va), c / (2.0 * va)
+    la = qs * b * (P[12] * beta + P[13] * hb * p + P[14] * hb * r)
+    ma = qs * c * (P[9] + P[10] * alpha + P[11] * hc * q)
+    na = qs * b * (P[15] * beta + P[16] * hb * p + P[17] * hb * r)
+    jx, jy, jz, jxz = P[18], P[19], P[20], P[21]
+    hx, hy, hz = jx * p - jxz * r, jy * q, jz * r - jxz * p  # J omega
+    mx = la + moment_l - (q * hz - r * hy)  # M - omega x J omega
+    my = ma + moment_m - (r * hx - p * hz)
+    mz = na + moment_n - (p * hy - q * hx)
+    tt = st / ct
+    return (
+        ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w,
+        ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w,
+        -st * u + sf * ct * v + cf * ct * w,
+        r * v - q * w + fx / mass,
+        p * w - r * u + fy / mass,
+        q * u - p * v + fz / mass,
+        p + tt * (q * sf + r * cf),
+        q * cf - r * sf,
+        (q * sf + r * cf) / ct,
+        Ji[0, 0] * mx + Ji[0, 2] * mz + d2_p,
+        Ji[1, 1] * my + d2_q,
+        Ji[2, 0] * mx + Ji[2, 2] * mz + d2_r,
+    )
+
+
+@lru_cache(maxsize=32)
+def aero_constants(params: FixedWingParams) -> np.ndarray:
+    """The airframe as the flat array :func:`rates` reads, cached per params (do not write to it): m, S, b,
+    c, C_L0, C_La, C_D0, pi e AR, C_Yb, C_m0, C_ma, C_mq, C_lb, C_lp, C_lr, C_nb, C_np, C_nr, J_x, J_y, J_z,
+    J_xz."""
+    p = params
+    return np.array([
+        p.mass, p.wing_area, p.span, p.chord, p.CL0, p.CL_alpha, p.CD0, np.pi * p.oswald * p.aspect_ratio,
+        p.CY_beta, p.Cm0, p.Cm_alpha, p.Cm_q, p.Cl_beta, p.Cl_p, p.Cl_r, p.Cn_beta, p.Cn_p, p.Cn_r, *p.inertia,
+    ])
+
+
+@lru_cache(maxsize=32)
+def throttle_constants(params: FixedWingParams) -> np.ndarray:
+    """(T_trim, m, k_V, V_ref, T_max) of :func:`throttle`, T_trim from :func:`trim`; cached per params."""
+    return np.array([trim(params).thrust, params.mass, params.throttle_gain, params.trim_airspeed,
+                     params.thrust_max])
+
+
+def air_data(x: np.ndarray, gust: np.ndarray) -> AirData:
+    """V_a, alpha, beta, mu, gamma (air-relative, module docstring) and rho of states (N, 12) in gusts (N, 3)
+    (:func:`relative_wind`, :func:`wind_axis_angles`, :func:`isa_density`)."""
+    va, alpha, beta = relative_wind(x[:, 3], x[:, 4], x[:, 5], gust[:, 0], gust[:, 1], gust[:, 2])
+    mu, gamma = wind_axis_angles(alpha, beta, x[:, 6], x[:, 7])
     return AirData(va, alpha, beta, mu, gamma, isa_density(-x[:, 2]))
 
 
@@ -207,10 +296,8 @@ def attitude(x: np.ndarray, gust: np.ndarray) -> np.ndarray:
 
 
 def autothrottle(airspeed: np.ndarray, params: FixedWingParams) -> np.ndarray:
-    """T = clip(T_trim + m k_V (V_ref - V_a), 0, T_max) (N) (our choice, module docstring)."""
-    t0 = trim(params).thrust
-    command = t0 + params.mass * params.throttle_gain * (params.trim_airspeed - airspeed)
-    return np.clip(command, 0.0, params.thrust_max)
+    """:func:`throttle` of ``params`` (N)."""
+    return throttle(airspeed, throttle_constants(params))
 
 
 @lru_cache(maxsize=32)
@@ -221,9 +308,8 @@ def inverse_inertia(params: FixedWingParams) -> np.ndarray:
 
 def derivatives(x: np.ndarray, moment: np.ndarray, gust: np.ndarray, d2: np.ndarray, params: FixedWingParams,
                 thrust: np.ndarray | None = None) -> np.ndarray:
-    """x_dot of the 6-DOF model (module docstring), batch-first. The rotations are written out (C_bw of
-    [-D, Y, -L], the last row of C_nb for gravity, C_nb for the position rate) rather than built as
-    matrices, for speed; ``tests/test_fixed_wing.py`` checks the result against the wind-axis model.
+    """x_dot (N, 12) of the 6-DOF model (module docstring, :func:`rates`), batch-first;
+    ``tests/test_fixed_wing.py`` checks it against the wind-axis model.
 
     :param x: states (N, 12)
     :param moment: applied (saturated) control moments [L_c, M_c, N_c] (N, 3) (N m)
@@ -232,52 +318,10 @@ def derivatives(x: np.ndarray, moment: np.ndarray, gust: np.ndarray, d2: np.ndar
     :param params: airframe
     :param thrust: thrust (N,) (N); None = the autothrottle's (:func:`autothrottle`)
     """
-    p = params
-    u, v, w = x[:, 3], x[:, 4], x[:, 5]
-    ur, vr, wr = u - gust[:, 0], v - gust[:, 1], w - gust[:, 2]
-    va = np.sqrt(ur * ur + vr * vr + wr * wr)
-    alpha = np.arctan2(wr, ur)
-    beta = np.arcsin(np.clip(vr / va, -1.0, 1.0))
-    T = autothrottle(va, p) if thrust is None else thrust
-    qs = 0.5 * isa_density(-x[:, 2]) * va**2 * p.wing_area
-    CL = p.CL0 + p.CL_alpha * alpha
-    D = qs * (p.CD0 + CL**2 / (np.pi * p.oswald * p.aspect_ratio))
-    Y = qs * p.CY_beta * beta
-    L = qs * CL
-    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
-    phi, theta, psi = x[:, 6], x[:, 7], x[:, 8]
-    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
-    mg = p.mass * GRAVITY
-    # F_b = C_bw [-D, Y, -L] + [T, 0, 0] + C_bn [0, 0, m g]
-    fx = -ca * cb * D - ca * sb * Y + sa * L + T - mg * st
-    fy = -sb * D + cb * Y + mg * sf * ct
-    fz = -sa * cb * D - sa * sb * Y - ca * L + mg * cf * ct
-    pr, qr, rr = x[:, 9], x[:, 10], x[:, 11]
-    hb, hc = p.span / (2.0 * va), p.chord / (2.0 * va)
-    la = qs * p.span * (p.Cl_beta * beta + p.Cl_p * hb * pr + p.Cl_r * hb * rr)
-    ma = qs * p.chord * (p.Cm0 + p.Cm_alpha * alpha + p.Cm_q * hc * qr)
-    na = qs * p.span * (p.Cn_beta * beta + p.Cn_p * hb * pr + p.Cn_r * hb * rr)
-    jx, jy, jz, jxz = p.inertia
-    hx, hy, hz = jx * pr - jxz * rr, jy * qr, jz * rr - jxz * pr  # J omega
-    mx = la + moment[:, 0] - (qr * hz - rr * hy)  # M - omega x J omega
-    my = ma + moment[:, 1] - (rr * hx - pr * hz)
-    mz = na + moment[:, 2] - (pr * hy - qr * hx)
-    Ji = inverse_inertia(p)
-    out = np.empty_like(x)
-    out[:, 0] = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
-    out[:, 1] = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
-    out[:, 2] = -st * u + sf * ct * v + cf * ct * w
-    out[:, 3] = rr * v - qr * w + fx / p.mass
-    out[:, 4] = pr * w - rr * u + fy / p.mass
-    out[:, 5] = qr * u - pr * v + fz / p.mass
-    tt = st / ct
-    out[:, 6] = pr + tt * (qr * sf + rr * cf)
-    out[:, 7] = qr * cf - rr * sf
-    out[:, 8] = (qr * sf + rr * cf) / ct
-    out[:, 9] = Ji[0, 0] * mx + Ji[0, 2] * mz + d2[:, 0]
-    out[:, 10] = Ji[1, 1] * my + d2[:, 1]
-    out[:, 11] = Ji[2, 0] * mx + Ji[2, 2] * mz + d2[:, 2]
-    return out
+    va, alpha, beta = relative_wind(x[:, 3], x[:, 4], x[:, 5], gust[:, 0], gust[:, 1], gust[:, 2])
+    T = autothrottle(va, params) if thrust is None else thrust
+    return np.stack(rates(*x[:, 3:12].T, *moment.T, *d2.T, va, alpha, beta, T, isa_density(-x[:, 2]),
+                          aero_constants(params), inverse_inertia(params)), axis=1)
 
 
 def state_from_wind_angles(alpha: np.ndarray, beta: np.ndarray, mu: np.ndarray, airspeed: float,

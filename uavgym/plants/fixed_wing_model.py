@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavgym.plants.fixed_wing import GRAVITY, FixedWingParams, isa_density, trim
+from uavgym.plants.fixed_wing import GRAVITY, FixedWingParams, aero_constants, isa_density, trim
 
 
 def inertia_constants(params: FixedWingParams) -> np.ndarray:
@@ -49,60 +49,85 @@ def inertia_constants(params: FixedWingParams) -> np.ndarray:
     ])
 
 
+# g1_terms, f1_terms, aero_moment_terms and f2_terms are elementwise (floats or equal-shaped arrays): numpy
+# runs them on batches here, and :mod:`uavgym.kernels.fixed_wing` compiles the same functions for one copy
+# (the lumped disturbances of the env's truth), as :mod:`uavgym.plants.fixed_wing` does for the plant.
+
+
+def g1_terms(alpha, beta):
+    """The entries of g1 that depend on chi1 (module docstring): (g1_00, g1_02, g1_10, g1_12, g1_20, g1_22);
+    g1_01 = 1, g1_11 = g1_21 = 0. Elementwise."""
+    ca, sa, cb, tb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.tan(beta)
+    return -tb * ca, -tb * sa, sa, -ca, ca / cb, sa / cb
+
+
 def g1(chi1: np.ndarray) -> np.ndarray:
     """g1(chi1) (N, 3, 3) (module docstring)."""
-    a, b = chi1[:, 0], chi1[:, 1]
-    ca, sa, cb, tb = np.cos(a), np.sin(a), np.cos(b), np.tan(b)
-    z, o = np.zeros_like(a), np.ones_like(a)
-    return np.stack([np.stack([-tb * ca, o, -tb * sa], -1), np.stack([sa, z, -ca], -1),
-                     np.stack([ca / cb, z, sa / cb], -1)], -2)
+    g00, g02, g10, g12, g20, g22 = g1_terms(chi1[:, 0], chi1[:, 1])
+    z, o = np.zeros_like(g00), np.ones_like(g00)
+    return np.stack([np.stack([g00, o, g02], -1), np.stack([g10, z, g12], -1), np.stack([g20, z, g22], -1)], -2)
+
+
+def f1_terms(alpha, beta, mu, airspeed, density, thrust, gamma, P):
+    """f1 (3 values, rad/s) (module docstring) with ``P`` = :func:`uavgym.plants.fixed_wing.aero_constants`.
+    Elementwise."""
+    a, b = alpha, beta
+    ca, sa, cb, sb, tb = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.tan(b)
+    cm, sm = np.cos(mu), np.sin(mu)
+    cg, tg = np.cos(gamma), np.tan(gamma)
+    qs = 0.5 * density * airspeed**2 * P[1]
+    L = qs * (P[4] + P[5] * a)
+    Y = qs * P[8] * b
+    T = thrust
+    mg, mV = P[0] * GRAVITY, P[0] * airspeed
+    return (
+        (-L - T * sa + mg * cg * cm) / (mV * cb),
+        (Y - T * ca * sb + mg * cg * sm) / mV,
+        ((L + T * sa) * (tg * sm + tb) + Y * tg * cm - T * ca * sb * tg * cm - mg * cg * cm * tb) / mV,
+    )
 
 
 def f1(chi1: np.ndarray, airspeed: np.ndarray | float, density: np.ndarray | float, thrust: np.ndarray | float,
        gamma: np.ndarray | float, params: FixedWingParams) -> np.ndarray:
-    """f1 (N, 3) (rad/s) (module docstring) at the given airspeed (m/s), density (kg/m^3), thrust (N) and
+    """f1 (N, 3) (rad/s) (:func:`f1_terms`) at the given airspeed (m/s), density (kg/m^3), thrust (N) and
     flight-path angle (rad)."""
-    p = params
-    a, b, mu = chi1[:, 0], chi1[:, 1], chi1[:, 2]
-    ca, sa, cb, sb, tb = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.tan(b)
-    cm, sm = np.cos(mu), np.sin(mu)
-    cg, tg = np.cos(gamma), np.tan(gamma)
-    qs = 0.5 * density * airspeed**2 * p.wing_area
-    L = qs * (p.CL0 + p.CL_alpha * a)
-    Y = qs * p.CY_beta * b
-    T = thrust
-    mg, mV = p.mass * GRAVITY, p.mass * airspeed
-    return np.stack([
-        (-L - T * sa + mg * cg * cm) / (mV * cb),
-        (Y - T * ca * sb + mg * cg * sm) / mV,
-        ((L + T * sa) * (tg * sm + tb) + Y * tg * cm - T * ca * sb * tg * cm - mg * cg * cm * tb) / mV,
-    ], axis=1)
+    return np.stack(f1_terms(chi1[:, 0], chi1[:, 1], chi1[:, 2], airspeed, density, thrust, gamma,
+                             aero_constants(params)), axis=1)
+
+
+def aero_moment_terms(alpha, beta, p, q, r, airspeed, density, P):
+    """[L_a, M_a, N_a] (N m): the aerodynamic moments without the control, ``P`` as :func:`f1_terms`.
+    Elementwise."""
+    a, b = alpha, beta
+    qs = 0.5 * density * airspeed**2 * P[1]
+    hb, hc = P[2] / (2.0 * airspeed), P[3] / (2.0 * airspeed)
+    return (
+        qs * P[2] * (P[12] * b + P[13] * hb * p + P[14] * hb * r),
+        qs * P[3] * (P[9] + P[10] * a + P[11] * hc * q),
+        qs * P[2] * (P[15] * b + P[16] * hb * p + P[17] * hb * r),
+    )
 
 
 def aero_moments(chi1: np.ndarray, chi2: np.ndarray, airspeed: np.ndarray | float, density: np.ndarray | float,
                  params: FixedWingParams) -> np.ndarray:
-    """[L_a, M_a, N_a] (N, 3) (N m): the aerodynamic moments without the control."""
-    p = params
-    a, b = chi1[:, 0], chi1[:, 1]
-    pr, qr, rr = chi2[:, 0], chi2[:, 1], chi2[:, 2]
-    qs = 0.5 * density * airspeed**2 * p.wing_area
-    hb, hc = p.span / (2.0 * airspeed), p.chord / (2.0 * airspeed)
-    return np.stack([
-        qs * p.span * (p.Cl_beta * b + p.Cl_p * hb * pr + p.Cl_r * hb * rr),
-        qs * p.chord * (p.Cm0 + p.Cm_alpha * a + p.Cm_q * hc * qr),
-        qs * p.span * (p.Cn_beta * b + p.Cn_p * hb * pr + p.Cn_r * hb * rr),
-    ], axis=1)
+    """[L_a, M_a, N_a] (N, 3) (N m) (:func:`aero_moment_terms`)."""
+    return np.stack(aero_moment_terms(chi1[:, 0], chi1[:, 1], *chi2.T, airspeed, density, aero_constants(params)),
+                    axis=1)
+
+
+def f2_terms(p, q, r, La, Ma, Na, C):
+    """f2 (3 values, rad/s^2) (module docstring) from the rates, the aerodynamic moments and ``C`` =
+    :func:`inertia_constants`. Elementwise."""
+    return ((C[0] * r + C[1] * p) * q + C[2] * La + C[3] * Na,
+            C[4] * p * r - C[5] * (p**2 - r**2) + C[6] * Ma,
+            (C[7] * p - C[1] * r) * q + C[3] * La + C[8] * Na)
 
 
 def f2(chi1: np.ndarray, chi2: np.ndarray, airspeed: np.ndarray | float, density: np.ndarray | float,
        params: FixedWingParams) -> np.ndarray:
-    """f2 (N, 3) (rad/s^2) (module docstring)."""
-    c1, c2, c3, c4, c5, c6, c7, c8, c9 = inertia_constants(params)
+    """f2 (N, 3) (rad/s^2) (:func:`f2_terms`)."""
     La, Ma, Na = aero_moments(chi1, chi2, airspeed, density, params).T
-    p, q, r = chi2[:, 0], chi2[:, 1], chi2[:, 2]
-    return np.stack([(c1 * r + c2 * p) * q + c3 * La + c4 * Na,
-                     c5 * p * r - c6 * (p**2 - r**2) + c7 * Ma,
-                     (c8 * p - c2 * r) * q + c4 * La + c9 * Na], axis=1)
+    return np.stack(f2_terms(*chi2.T, La, Ma, Na, inertia_constants(params)), axis=1)
 
 
 def g2(params: FixedWingParams) -> np.ndarray:
