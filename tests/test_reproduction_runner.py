@@ -37,12 +37,12 @@ def test_a_shared_batch_gives_every_copy_its_own_numbers():
     assert pair[0][0]["steps"] == sc.num_steps and pair[0][0]["termination"] is None
 
 
-def test_env_actions_reproduce_rollout_bit_for_bit():
+def test_env_float32_actions_reproduce_rollout_bit_for_bit():
     sc = dataclasses.replace(attitude_scenario("paper"), duration=1.0)
     env = gym.make(ATTITUDE, scenario=sc)
     want = rollout(env, FiniteTimeBackstepping(env.unwrapped.control_spec, 1), seed=0)
-    got = simulate([group(ATTITUDE, sc, FiniteTimeBackstepping, record=("disturbance_estimate",), env_actions=True),
-                    group(ATTITUDE, sc, CascadedPID, env_actions=True)])[0][0]
+    got = simulate([group(ATTITUDE, sc, FiniteTimeBackstepping, record=("disturbance_estimate",), exact_inputs=False),
+                    group(ATTITUDE, sc, CascadedPID, exact_inputs=False)])[0][0]
     for key in ("time", "attitude", "tracking_error", "applied_input", "commanded_input", "saturated", "estimate",
                 "estimate_time"):
         np.testing.assert_array_equal(got[key], want[key], err_msg=key)

@@ -71,7 +71,8 @@ def rollout_batch(env: Any, controllers: Sequence[Controller], seeds: Sequence[S
     batch, reasons = base.batch, base.termination_reasons
     seeds = [list(s) for s in seeds]
     if len(seeds) != len(controllers):
-        raise ValueError(f"give one list of seeds per controller: {len(controllers)} controller(s), {len(seeds)} list(s)")
+        raise ValueError(f"give one list of seeds per controller: {len(controllers)} controller(s), "
+                         f"{len(seeds)} list(s)")
     if record is None:
         record = [[a for a in DEFAULT_RECORD if hasattr(c, a)] for c in controllers]
     elif len(record) != len(controllers):

@@ -191,7 +191,7 @@ def plan(s: Settings, tables: bool = True) -> Plan:
 
     def run(scenario: AttitudeScenario, factory: Callable[..., Any], **kwargs: Any):
         record = est if factory is not CascadedPID else ()
-        return group(ENV_ID, scenario, factory, seeds=(SEED,), record=record, env_actions=True, env_kwargs=env,
+        return group(ENV_ID, scenario, factory, seeds=(SEED,), record=record, exact_inputs=False, env_kwargs=env,
                      **kwargs)
 
     groups = {}

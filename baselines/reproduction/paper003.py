@@ -127,7 +127,7 @@ def plan(s: Settings, tables: bool = True) -> Plan:
         env = {"params": _params(s, name)}
         for k in CONTROLLERS:
             record = ("disturbance_estimate",) if k == "paper" and name == MAIN_SCENARIO else ()
-            groups[f"{name}:{k}"] = group(ENV_ID, get_scenario(name), FACTORIES[k], record=record, env_actions=True,
+            groups[f"{name}:{k}"] = group(ENV_ID, get_scenario(name), FACTORIES[k], record=record, exact_inputs=False,
                                           env_kwargs=env)
     return Plan(groups)
 

@@ -47,8 +47,8 @@ class Group:
     :param seeds: one copy per seed, seeded like ``env.reset(seed=s)``
     :param record: controller attributes recorded after every ``act`` (``disturbance_estimate`` is stored
         as ``estimate`` with ``estimate_time``; :func:`uavgym.rollout.rollout_batch`)
-    :param env_actions: pass the command through the env's float32 action space, exactly as ``env.step``
-        does (otherwise the physical command goes to the batch as it is)
+    :param exact_inputs: the physical command goes to the batch as it is (False: through the env's float32
+        action space, exactly as ``env.step`` passes it)
     :param env_kwargs: further keyword arguments of ``gym.make`` (e.g. ``params``), as sorted pairs
     """
 
@@ -58,12 +58,12 @@ class Group:
     kwargs: tuple[tuple[str, Any], ...] = ()
     seeds: tuple[int, ...] = (0,)
     record: tuple[str, ...] = ()
-    env_actions: bool = False
+    exact_inputs: bool = True
     env_kwargs: tuple[tuple[str, Any], ...] = ()
 
     def batch_key(self) -> bytes:
         """Groups with the same key share one batch: same env and arguments, same scenario, same action path."""
-        return pickle.dumps((self.env_id, self.scenario, self.env_kwargs, self.env_actions))
+        return pickle.dumps((self.env_id, self.scenario, self.env_kwargs, self.exact_inputs))
 
     def key(self) -> bytes:
         """Identical groups (same key) are run once."""
@@ -83,19 +83,19 @@ def _is_default(factory: Callable[..., Any], name: str, value: Any) -> bool:
 
 
 def group(env_id: str, scenario: Any, factory: Callable[..., Any], seeds: Sequence[int] = (0,),
-          record: Sequence[str] = (), env_actions: bool = False, env_kwargs: Mapping[str, Any] | None = None,
+          record: Sequence[str] = (), exact_inputs: bool = True, env_kwargs: Mapping[str, Any] | None = None,
           **kwargs: Any) -> Group:
     """A :class:`Group`; ``kwargs`` are the controller's keyword arguments (those equal to the factory's
     defaults are left out, so that the same controller asked for in two ways is one group)."""
     kwargs = {k: v for k, v in kwargs.items() if not _is_default(factory, k, v)}
     return Group(env_id, scenario, factory, tuple(sorted(kwargs.items())), tuple(int(s) for s in seeds),
-                 tuple(record), env_actions, tuple(sorted((env_kwargs or {}).items())))
+                 tuple(record), exact_inputs, tuple(sorted((env_kwargs or {}).items())))
 
 
 def simulate(groups: Sequence[Group]) -> list[list[Trajectory]]:
     """Run ``groups`` (one scenario, one action path) as one batch of the env's vector env, each group's
     controller on its own copies: :func:`uavgym.rollout.rollout_batch` (its records: one trajectory per seed,
-    with the group's ``record`` attributes; the physical command as it is unless ``env_actions``)."""
+    with the group's ``record`` attributes and ``exact_inputs``)."""
     first = groups[0]
     if any(g.batch_key() != first.batch_key() for g in groups):
         raise ValueError("simulate: every group of one batch must have the same env, scenario and action path")
@@ -103,7 +103,7 @@ def simulate(groups: Sequence[Group]) -> list[list[Trajectory]]:
                         vectorization_mode="vector_entry_point", scenario=first.scenario, **dict(first.env_kwargs))
     controllers = [g.factory(envs.control_spec, len(g.seeds), **dict(g.kwargs)) for g in groups]
     out = rollout_batch(envs, controllers, [g.seeds for g in groups], record=[g.record for g in groups],
-                        exact_inputs=not first.env_actions)
+                        exact_inputs=first.exact_inputs)
     envs.close()
     return out
 
