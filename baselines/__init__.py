@@ -8,42 +8,11 @@ and ``train.py``.
 from __future__ import annotations
 
 from uavgym.control import Controller, ControlSpec, resolve
+from uavgym.manifest import PLANTS
 
-EXPERTS: dict[str, dict[str, str]] = {
-    "uavgym/QuadrotorAttitude-v0": {
-        "paper": "baselines.quadrotor_attitude:FiniteTimeBackstepping",
-        "literature": "baselines.quadrotor_attitude:LiteratureBackstepping",
-        "pid": "baselines.quadrotor_attitude:CascadedPID",
-    },
-    "uavgym/QuadrotorTrajectory-v0": {
-        "paper": "baselines.quadrotor_6dof.npbssm:NPBSSM",
-        "itbssm": "baselines.quadrotor_6dof.rivals:ITBSSM",
-        "abs": "baselines.quadrotor_6dof.rivals:ABS",
-        "evbssm": "baselines.quadrotor_6dof.rivals:EVBSSM",
-        "clbs": "baselines.quadrotor_6dof.rivals:CLBS",
-    },
-    "uavgym/QuadrotorDelay-v0": {
-        "paper": "baselines.quadrotor_delay:PredictorUDE",
-        "ude": "baselines.quadrotor_delay:OriginalUDE",
-        "pid": "baselines.quadrotor_delay:DelayPID",
-        "satpd": "baselines.quadrotor_delay:SaturatedPD",
-    },
-    "uavgym/SlungLoad-v0": {
-        "paper": "baselines.slung_load:CFOAntiSwing",
-        "eso": "baselines.slung_load:ESOAntiSwing",
-        "pid": "baselines.slung_load:SwingPID",
-        "nf": "baselines.slung_load:NFAntiSwing",
-        "wa": "baselines.slung_load:WAAntiSwing",
-        "wdo": "baselines.slung_load:WDOAntiSwing",
-    },
-    "uavgym/FixedWingAttitude-v0": {
-        "paper": "baselines.fixed_wing:ObserverBackstepping",
-        "paper-k1": "baselines.fixed_wing:SlowFaultObserverBackstepping",
-        "backstepping": "baselines.fixed_wing:TraditionalBackstepping",
-        "pid": "baselines.fixed_wing:CascadedPID",
-    },
-}
-"""Per env id: controller name -> ``"module:Class"``. ``"paper"`` is always the paper's expert."""
+EXPERTS: dict[str, dict[str, str]] = {plant.env_id: dict(plant.experts) for plant in PLANTS}
+"""Per env id: controller name -> ``"module:Class"`` (from :data:`uavgym.manifest.PLANTS`). ``"paper"`` is always
+the paper's expert."""
 
 
 def base_env_id(env_id: str) -> str:

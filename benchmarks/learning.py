@@ -28,13 +28,10 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-PLANTS = (
-    "uavgym/QuadrotorAttitude-v0",
-    "uavgym/QuadrotorTrajectory-v0",
-    "uavgym/QuadrotorDelay-v0",
-    "uavgym/SlungLoad-v0",
-    "uavgym/FixedWingAttitude-v0",
-)
+from uavgym.manifest import PLANTS as _MANIFEST  # noqa: E402
+
+PLANTS = tuple(plant.env_id for plant in _MANIFEST)
+"""Every plant's plain id, in the manifest's (paper) order."""
 SCENARIO = "randomized"
 
 

@@ -45,13 +45,12 @@ import gymnasium as gym  # noqa: E402
 
 import uavgym  # noqa: E402,F401  (registers the ids)
 from uavgym import kernels  # noqa: E402
+from uavgym.manifest import PLANTS  # noqa: E402
 
 ENV_ID = "uavgym/QuadrotorAttitude-v0"
 RESIDUAL_ID = "uavgym/QuadrotorAttitude-Residual-v0"
-OTHER_IDS = ("uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0", "uavgym/SlungLoad-v0",
-             "uavgym/FixedWingAttitude-v0")
-"""The other plants (compiled kernels: the 6-DOF step, the delay, slung-load and fixed-wing RK4): single env and
-vector env at N = 256 and 4096."""
+OTHER_IDS = tuple(plant.env_id for plant in PLANTS if plant.env_id != ENV_ID)
+"""The other plants of the manifest (each with its compiled step): single env and vector env at N = 256 and 4096."""
 SIZES = (1, 16, 256, 4096, 16384)
 
 
@@ -110,7 +109,7 @@ def action_block(shape: tuple[int, ...], count: int, seed: int = 0) -> list[np.n
 def bench_single(env_id: str, seconds: float, use_kernel: bool = True) -> dict[str, Any]:
     env = gym.make(env_id)
     batch = env.unwrapped.batch  # the plain env's, also under the residual wrapper
-    if hasattr(batch, "use_kernel"):  # plants without a compiled kernel run numpy anyway
+    if hasattr(batch, "use_kernel"):  # a plant without the switch has one path (compiled unless UAVGYM_NUMBA=0)
         batch.use_kernel = use_kernel and batch.use_kernel
     acts = action_block(env.action_space.shape, 4096)
     env.reset(seed=0)
@@ -134,7 +133,7 @@ def bench_single(env_id: str, seconds: float, use_kernel: bool = True) -> dict[s
         "us_per_step": 1e6 / r["per_wall_s"],
         "episodes": episodes[0],
         "steps": r["calls"],
-        "kernels": bool(getattr(batch, "use_kernel", False)),
+        "kernels": kernels.enabled() and bool(getattr(batch, "use_kernel", True)),  # a plant without the switch always runs compiled
     }
 
 

@@ -1,9 +1,10 @@
 """The contract every registered env meets, checked over the product of env ids and their scenarios (one
-place for it, so a new plant is covered by adding one line to :data:`PLANTS`): gymnasium's and SB3's
+place for it, made from :data:`uavgym.manifest.PLANTS`, so a new plant is covered by its manifest entry): gymnasium's and SB3's
 ``check_env``, bit-identical episodes for a seed, different draws for different seeds, clear errors for bad
 actions that leave the env untouched, an unknown scenario named with the ones that exist, and an import of
 the package that stays free of torch, SB3, matplotlib and numba."""
 
+import importlib
 import os
 import subprocess
 import sys
@@ -17,16 +18,10 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import uavgym  # noqa: F401  (registers the ids)
-from uavgym.scenarios import fixed_wing, quadrotor_6dof, quadrotor_attitude, quadrotor_delay, slung_load
+from uavgym import manifest
 
-PLANTS = {
-    "uavgym/QuadrotorAttitude-v0": quadrotor_attitude.SCENARIOS,
-    "uavgym/QuadrotorTrajectory-v0": quadrotor_6dof.SCENARIOS,
-    "uavgym/QuadrotorDelay-v0": quadrotor_delay.SCENARIOS,
-    "uavgym/SlungLoad-v0": slung_load.SCENARIOS,
-    "uavgym/FixedWingAttitude-v0": fixed_wing.SCENARIOS,
-}
-"""Every plain env id -> its scenario table."""
+PLANTS = {plant.env_id: importlib.import_module(plant.scenarios).SCENARIOS for plant in manifest.PLANTS}
+"""Every plain env id -> its scenario table (from the manifest)."""
 
 ROOT = Path(__file__).resolve().parents[1]
 

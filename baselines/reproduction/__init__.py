@@ -13,7 +13,8 @@ Each paper has one module here (``paper000.py``, ...) that says what to run and 
 :func:`run_reproduction` runs the plans of the requested papers, with our settings and with every probe
 value, through :func:`baselines.reproduction.runner.execute` (identical runs once, one batch per scenario,
 batches in parallel processes), then prints each paper's tables, its sensitivity table, and writes the
-requested files. :data:`PAPERS` is the dispatch table: to add a paper, add its module and one line there.
+requested files. :data:`PAPERS` is the dispatch table, made from the manifest: a paper is its module and its plant's entry in
+:data:`uavgym.manifest.PLANTS`.
 """
 
 from __future__ import annotations
@@ -32,20 +33,12 @@ from baselines.reproduction.report import (
     TIE_REL, jsonable, markdown_section, regenerate_intro, sensitivity_table, text_section,
 )
 from baselines.reproduction.runner import PROBE_MARK, Plan, execute, probe_prefix
+from uavgym.manifest import PLANTS
 
 PathArg = Union[str, "PathLike[str]", None]
 
-PAPERS: dict[str, tuple[str, str]] = {
-    "000": (
-        "baselines.reproduction.paper000",
-        "quadrotor attitude: finite-time command-filtered backstepping with virtual-control-law saturation",
-    ),
-    "001": ("baselines.reproduction.paper001", "fixed-wing attitude under gusts, sensor faults and I/O saturation"),
-    "002": ("baselines.reproduction.paper002", "quadrotor with input/output delay: predictor + UDE"),
-    "003": ("baselines.reproduction.paper003", "quadrotor 6-DOF trajectory tracking: NPBSSM and four rivals"),
-    "004": ("baselines.reproduction.paper004", "quadrotor slung load: CFO + finite-time energy-based anti-swing control"),
-}
-"""Paper number (three digits) -> (module, one-line title)."""
+PAPERS: dict[str, tuple[str, str]] = {plant.paper: (plant.reproduction, plant.title) for plant in PLANTS}
+"""Paper number (three digits) -> (module, one-line title), from :data:`uavgym.manifest.PLANTS`."""
 
 HEADER = f"""# Reproduction: each paper's tables beside ours
 
