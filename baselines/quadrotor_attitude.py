@@ -18,6 +18,19 @@ from uavgym.kernels import python_of
 from uavgym.plants.quadrotor_attitude import AttitudeParams, euler_rate_matrix_inverse, mat_vec
 
 
+def _act():
+    """:func:`baselines.kernels.backstepping_act`, imported (with numba) on first use."""
+    global _ACT
+    if _ACT is None:
+        from baselines.kernels import backstepping_act
+
+        _ACT = backstepping_act
+    return _ACT
+
+
+_ACT = None
+
+
 @dataclass(frozen=True)
 class BacksteppingGains:
     """Gains of the finite-time command-filtered backstepping (paper 000, Sec. "Simulation").
@@ -140,8 +153,6 @@ class FiniteTimeBackstepping:
 
     def act(self, m: Measurement) -> np.ndarray:
         """The torque command (N, 3), N m, for the measurement ``m`` (:func:`baselines.kernels.backstepping_act`)."""
-        from baselines.kernels import backstepping_act
-
         J, params, law, has_limit = self._kernel_args()
         obs, filt = self.observer, self.filter
         shape = obs.estimate.shape
@@ -150,7 +161,7 @@ class FiniteTimeBackstepping:
             raise ValueError(f"{type(self).__name__} was built for {n} copies of the attitude plant; got a measurement "
                              f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
         estimate, tau = np.empty(shape), np.empty(shape)
-        kernel = backstepping_act if self.use_kernel else python_of(backstepping_act)
+        kernel = _act() if self.use_kernel else python_of(_act())
         kernel(
             m.y, m.reference, m.last_input, m.first, self._restarts.pending, J, params, law, has_limit,
             obs.h_hat, obs.integral, obs.estimate, obs._innovation, obs._rate, filt.x1, filt.x2,

@@ -142,4 +142,4 @@ def test_delay_mismatch_tells_the_controller_h_model():
     env = gym.make(ENV_ID, scenario=sc)
     env.reset(seed=0)
     assert env.unwrapped.control_spec.model.input_delay == (0.1,)
-    np.testing.assert_array_equal(env.unwrapped.batch.plant_input_steps, [[15]])
+    np.testing.assert_array_equal(env.unwrapped.batch.delay.input_steps, [[15]])

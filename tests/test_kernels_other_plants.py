@@ -156,7 +156,7 @@ def test_delay_integrate_kernel_matches_the_numpy_integrator():
         lambda xx, tau: plant.quadrotor_derivatives(xx, u, w, inertia, mass, p.rotor_inertia, omega_r), x, 0.01, 2
     )
     out = np.empty_like(x)
-    kernel.integrate_quadrotor(x, u, w, inertia, mass, p.rotor_inertia * omega_r, 0.01, 2, out)
+    kernel.integrate_quadrotor(x, u, w, inertia, mass, p.rotor_inertia * omega_r, out, 0.01, 2)
     np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-12)
 
 
@@ -167,19 +167,20 @@ def test_trajectory_fixed_start_sets_what_the_per_copy_draws_set(scenario):
 
     fast = TrajectoryBatch(get_scenario(scenario), 5, DEFAULT_REWARD)
     slow = TrajectoryBatch(get_scenario(scenario), 5, DEFAULT_REWARD)
-    assert fast._fixed_start is not None
-    slow._fixed_start = None
+    slow._draws_nothing = False  # the per-copy loop
     rows = np.array([0, 2, 3])
     rngs = [np.random.default_rng(i) for i in rows]
     states = [r.bit_generator.state for r in rngs]
     fast.reset(rngs, rows)
     slow.reset([np.random.default_rng(i) for i in rows], rows)
-    assert [r.bit_generator.state for r in rngs] == states  # nothing drawn
+    assert [r.bit_generator.state for r in rngs] == states and fast._draws_nothing  # nothing drawn
     for name in ("x", "reference_params", "mass", "J", "t", "step_count", "last_input", "first"):
         assert getattr(fast, name).tobytes() == getattr(slow, name).tobytes(), name
     if fast.disturbance is not None:
         assert fast.disturbance.params.tobytes() == slow.disturbance.params.tobytes()
-    assert TrajectoryBatch(get_scenario("randomized"), 2, DEFAULT_REWARD)._fixed_start is None
+    randomized = TrajectoryBatch(get_scenario("randomized"), 2, DEFAULT_REWARD)
+    randomized.reset([np.random.default_rng(0), np.random.default_rng(1)], [0, 1])
+    assert randomized._draws_nothing is False
 
 
 @pytest.mark.parametrize("env_id, scenario", [("uavgym/QuadrotorTrajectory-v0", None), ("uavgym/QuadrotorDelay-v0", None),

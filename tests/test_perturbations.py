@@ -128,7 +128,7 @@ def test_mass_changes_the_plant_and_not_the_controllers_model(name, factor):
         assert perturbed.params.quad_mass == pytest.approx(factor * SlungLoadParams().quad_mass, **rel)
         assert perturbed.load_mass == pytest.approx(factor * nominal.load_mass, **rel)
         assert perturbed.cable_length == pytest.approx(nominal.cable_length, **rel)
-        assert perturbed.spec.model == SlungLoadParams() and perturbed.center == pytest.approx(nominal.center)
+        assert perturbed.spec.model == SlungLoadParams() and perturbed.input_center == pytest.approx(nominal.input_center)
 
     # fixed wing: the simulated airframe's mass and inertia tensor, its engine kept; the model is nominal
     env_id = IDS[4]

@@ -69,9 +69,8 @@ class DoubleIntegratorBatch(PlantBatch):
         if sc.measurement_noise is not None:
             self.noise = MeasurementNoiseState(sc.measurement_noise, self.num_envs)
 
-    def draw(self, rngs, rows) -> None:
-        for rng, row in zip(rngs, rows):
-            self.x[row] = [rng.uniform(-self.scenario.spread, self.scenario.spread), 0.0]
+    def draw_copy(self, rng, row) -> None:
+        self.x[row] = [rng.uniform(-self.scenario.spread, self.scenario.spread), 0.0]
 
     def derivatives(self, x, u, t):
         force = u[:, 0] if self.disturbance is None else u[:, 0] + self.disturbance.value(t)[:, 0]

@@ -123,3 +123,18 @@ def test_the_compiled_reward_matches_the_numpy_specification(shape, scale):
     sat = rng.random((500, 4)) < 0.3
     code = (rng.random(500) < 0.1).astype(np.int64)
     np.testing.assert_allclose(w(err, effort, sat, code), w.numpy_reward(err, effort, sat, code), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("shape", ["rational", "exponential"])
+def test_the_reward_of_the_applied_inputs_is_the_reward_of_their_effort(shape):
+    """TrackingReward.of_inputs (what every plant batch calls) = __call__ with E = mean(((u - trim) / half)^2)."""
+    rng = np.random.default_rng(3)
+    n = 200
+    error, applied = rng.normal(0, 0.1, (n, 4)), rng.uniform(-2, 12, (n, 4))
+    applied[0, 1] = np.nan
+    trim, half = np.array([4.0, 5.0, 5.0, 6.0]), np.full(4, 5.0)
+    saturated, code = rng.uniform(size=(n, 4)) < 0.2, np.where(rng.uniform(size=n) < 0.1, 2, 0)
+    weights = TrackingReward(error_scale=(0.1, 0.2, 0.3, 0.05), error_shape=shape)
+    normalized = (applied - trim) / half
+    expected = weights.numpy_reward(error, (normalized * normalized).sum(axis=1) / 4, saturated, code)
+    np.testing.assert_allclose(weights.of_inputs(error, applied, trim, half, saturated, code), expected, rtol=1e-12, atol=1e-15)

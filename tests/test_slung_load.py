@@ -205,7 +205,7 @@ def test_integrate_kernel_matches_the_numpy_integrator():
     m, l = P.load_mass * rng.uniform(0.5, 1.5, 300), P.cable_length * rng.uniform(0.7, 1.3, 300)
     expected = integrate_zoh(lambda s, t: plant.derivatives(s, u, w, P.quad_mass, m, l, P.gravity), x, 0.01, 2)
     out = np.empty_like(x)
-    kernel.integrate(x, u, w, P.quad_mass, m, l, P.gravity, 0.01, 2, out)
+    kernel.integrate(x, u, w, m, l, out, P.quad_mass, P.gravity, 0.01, 2)
     np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-12)
     # and an episode of the env is the same on both paths
     runs = []

@@ -432,19 +432,20 @@ def test_fixed_start_shortcut_sets_what_the_per_copy_draws_set(scenario):
 
     fast = AttitudeBatch(get_scenario(scenario), 5, TrackingReward())
     slow = AttitudeBatch(get_scenario(scenario), 5, TrackingReward())
-    assert fast._fixed_start is not None
-    slow._fixed_start = None  # the per-copy loop
+    slow._draws_nothing = False  # the per-copy loop
     rows = np.array([0, 2, 3])
     rngs = [np.random.default_rng(i) for i in rows]
     states = [r.bit_generator.state for r in rngs]
     fast.reset(rngs, rows)
     slow.reset([np.random.default_rng(i) for i in rows], rows)
-    assert [r.bit_generator.state for r in rngs] == states  # nothing drawn
+    assert [r.bit_generator.state for r in rngs] == states and fast._draws_nothing  # nothing drawn
     for name in ("x", "J", "t", "step_count", "last_input", "first"):
         assert getattr(fast, name).tobytes() == getattr(slow, name).tobytes(), name
     if fast.disturbance is not None:
         assert fast.disturbance.params.tobytes() == slow.disturbance.params.tobytes()
-    assert AttitudeBatch(get_scenario("randomized"), 2, TrackingReward())._fixed_start is None
+    randomized = AttitudeBatch(get_scenario("randomized"), 2, TrackingReward())
+    randomized.reset([np.random.default_rng(0), np.random.default_rng(1)], [0, 1])
+    assert randomized._draws_nothing is False
 
 
 # ---------------------------------------------------------------- other plants inherit the pattern

@@ -76,9 +76,7 @@ class TrackingReward:
 
     def error_cost(self, error: np.ndarray) -> np.ndarray:
         """c(e) in [0, 1) per copy for errors of shape (N, k); non-finite errors cost 1."""
-        scales = self.scales
-        if scales.size not in (1, error.shape[1]):
-            raise ValueError(f"error_scale has {scales.size} entries for an error of {error.shape[1]} axes")
+        scales = self._checked_scales(error)
         with np.errstate(all="ignore"):
             q = np.mean((error / scales) ** 2, axis=1)
         q = np.where(np.isfinite(q), q, np.inf)
@@ -105,15 +103,41 @@ class TrackingReward:
             return self.numpy_reward(error, effort, saturated, code)
         from uavgym.kernels.reward import tracking_reward
 
-        scales = self._scales
-        if scales.size not in (1, error.shape[1]):
-            raise ValueError(f"error_scale has {scales.size} entries for an error of {error.shape[1]} axes")
         out = np.empty(error.shape[0])
         tracking_reward(
-            error, scales, effort, saturated, code, self.coarse_factor, self.error_shape == "rational", self.effort,
+            error, self._checked_scales(error), effort, saturated, code, self.coarse_factor, self.error_shape == "rational", self.effort,
             self.saturation, self.termination_penalty, out,
         )
         return out
+
+    def of_inputs(
+        self, error: np.ndarray, applied: np.ndarray, trim: np.ndarray, half: np.ndarray, saturated: np.ndarray,
+        code: np.ndarray,
+    ) -> np.ndarray:
+        """:meth:`__call__` with the effort of the applied inputs: E = mean_j (((u_j - trim_j) / half_j)^2).
+
+        :param applied: the inputs held over the period (N, m); ``trim`` and ``half`` (m,): the input that
+            costs nothing and the half-width of the input range
+        """
+        from uavgym import kernels
+
+        if not kernels.enabled():
+            normalized = (applied - trim) / half
+            return self.numpy_reward(error, (normalized * normalized).sum(axis=1) / normalized.shape[1], saturated, code)
+        from uavgym.kernels.reward import tracking_reward_of_inputs
+
+        out = np.empty(error.shape[0])
+        tracking_reward_of_inputs(
+            error, self._checked_scales(error), applied, trim, half, saturated, code, self.coarse_factor,
+            self.error_shape == "rational", self.effort, self.saturation, self.termination_penalty, out,
+        )
+        return out
+
+    def _checked_scales(self, error: np.ndarray) -> np.ndarray:
+        scales = self._scales
+        if scales.size not in (1, error.shape[1]):
+            raise ValueError(f"error_scale has {scales.size} entries for an error of {error.shape[1]} axes")
+        return scales
 
     def numpy_reward(
         self, error: np.ndarray, effort: np.ndarray, saturated: np.ndarray, code: np.ndarray

@@ -201,6 +201,14 @@ class PowerSinusoidSum:
             d = rng.uniform(0.0, 2.0 * np.pi, size=c)
         return np.stack([g, s, d])
 
+    def kernel_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, float]:
+        """The sum's terms as the compiled kernels take them: a_j, w_j, phi_j (float), p_j (int64), b, tau."""
+        return (
+            np.asarray(self.amplitude, dtype=float), np.asarray(self.frequency, dtype=float),
+            np.asarray(self.phase, dtype=float), np.asarray(self.power, dtype=np.int64),
+            float(self.decay_amplitude), float(self.decay_time),
+        )
+
     def evaluate(self, t: np.ndarray, params: np.ndarray) -> np.ndarray:
         """d(t) of shape (N, channels) for times (N,) and per-copy parameters (N, 3, channels)."""
         g, s, d = params[:, 0], params[:, 1], params[:, 2]

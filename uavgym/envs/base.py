@@ -127,7 +127,7 @@ class BatchEnv(gym.Env):
         self._check_render_mode(render_mode)
         self._use_batch(self.batch_type(scenario, 1, reward))
         self.scenario = self.batch.scenario
-        self.params = self.batch.params
+        self.params = self.scenario.plant
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """A plant env's termination reasons and default reward are its batch type's."""

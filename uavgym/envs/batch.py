@@ -8,13 +8,15 @@ once too. A plant fills in hooks:
 
 - :meth:`PlantBatch.control_spec` (sample time, input range, nominal model, observation size),
   :meth:`PlantBatch.setup` (per-copy parameters and the scenario's effects, in their draw order) and
-  :meth:`PlantBatch.draw` (one copy's initial state and plant parameters);
+  :meth:`PlantBatch.draw_copy` (one copy's initial state and plant parameters);
 - the dynamics, either :meth:`PlantBatch.derivatives` (batch-first ``x_dot``; the base saturates, integrates
   with RK4 under zero-order hold, :mod:`uavgym.integrators`, and applies :attr:`PlantBatch.envelope`), or a
   whole compiled :meth:`PlantBatch.period` (the plant's kernel in ``uavgym/kernels``: the same steps, one copy
   at a time);
-- :meth:`PlantBatch.reference_rows` (the reference and two derivatives), :meth:`PlantBatch.observation`,
-  :meth:`PlantBatch.truth` (the info of the state; its ``tracking_error`` is what the reward scores);
+- :meth:`PlantBatch.reference_rows` (the reference and two derivatives), :meth:`PlantBatch.output` (the
+  exact measured outputs: the state, or a delayed one), :meth:`PlantBatch.observation`,
+  :meth:`PlantBatch.truth` (the info of the state; its ``tracking_error`` is what the reward scores unless
+  :meth:`PlantBatch.scored_error` says otherwise);
 - the class attributes :attr:`PlantBatch.termination_reasons` and :attr:`PlantBatch.default_reward`.
 
 The env (:class:`uavgym.envs.base.BatchEnv`) is the batch for one copy; the vector env
@@ -71,6 +73,8 @@ class Period(NamedTuple):
     """the truth after the period (``truth()`` of the new state) if the kernel computed it, else None"""
     observation: np.ndarray | None = None
     """the float32 observation of the new (exact) measurement if the kernel computed it, else None"""
+    extra: dict[str, np.ndarray] | None = None
+    """info entries the plant adds after the base's (the input that acted through a delay line, a tension)"""
 
 
 class PlantBatch(KeptObservation, ABC):
@@ -89,6 +93,10 @@ class PlantBatch(KeptObservation, ABC):
     """The reward weights when the user gives none."""
     state_size: ClassVar[int]
     """Entries of the state x."""
+    drawn: ClassVar[tuple[str, ...]] = ("x",)
+    """The per-copy arrays (first axis N) that :meth:`draw_copy` sets."""
+    disturbance_channels: ClassVar[int] = 0
+    """Channels of the effect the plant applies (the zeros of :meth:`disturbance_value` without one)."""
     envelope: ClassVar[Sequence[tuple[slice, float]]] = ()
     """The default :meth:`termination_code`'s table: entry ``j`` is (state columns, bound), and a finite state
     with ``|x[columns]| > bound`` ends the episode with code ``2 + j`` (the first entry that holds)."""
@@ -108,11 +116,15 @@ class PlantBatch(KeptObservation, ABC):
         self.spec = self.control_spec()
         low, high = np.asarray(self.spec.input_low, dtype=float), np.asarray(self.spec.input_high, dtype=float)
         self.input_center, self.input_half = 0.5 * (low + high), 0.5 * (high - low)
-        n, m = self.num_envs, self.spec.num_inputs
+        #: the input the effort E = mean(((u - trim) / half range)^2) is measured from (the middle of the range
+        #: unless the plant sets its trim in :meth:`setup`)
+        self.input_trim = self.input_center
+        #: the input held before t = 0, the ``last_input`` of a reset copy (zero unless the plant sets it)
+        self.input_rest = np.zeros(self.spec.num_inputs)
+        n = self.num_envs
         self.x = np.zeros((n, self.state_size))
         self.t = np.zeros(n)
         self.step_count = np.zeros(n, dtype=np.int64)
-        self.last_input = np.zeros((n, m))
         self.first = np.ones(n, dtype=bool)
         #: the effect the plant applies (:class:`~uavgym.effects.protocol.Effect`; None: none), set by :meth:`setup`
         self.disturbance: Effect | None = None
@@ -124,12 +136,17 @@ class PlantBatch(KeptObservation, ABC):
         self.threads = 1
         self._reference_now: np.ndarray | None = None
         self._reference_key: np.ndarray | None = None
+        self._draws_nothing: bool | None = None
         self.setup()
+        self.last_input = np.tile(self.input_rest, (n, 1))
         self.keeps_observation = self.noise is None
+        #: the batch's effects in their draw order (reset in this order, advanced once per step)
+        self.effects: tuple[Effect, ...] = tuple(e for e in (self.disturbance, self.noise) if e is not None)
 
     @property
     def params(self) -> Any:
-        """The plant's parameters, as the scenario holds them (``scenario.plant``)."""
+        """The plant's parameters as simulated: the scenario's ``plant`` (also the controllers' model, the
+        control spec's) unless the plant says otherwise."""
         return self.scenario.plant
 
     # ------------------------------------------------------------------ hooks
@@ -143,14 +160,34 @@ class PlantBatch(KeptObservation, ABC):
         """Per-copy parameter arrays and the scenario's effects (:attr:`disturbance`, :attr:`noise`)."""
 
     @abstractmethod
-    def draw(self, rngs: Sequence[np.random.Generator], rows: np.ndarray) -> None:
-        """The initial state and plant parameters of copies ``rows``, copy ``rows[j]`` from ``rngs[j]`` (before
-        the effects draw theirs)."""
+    def draw_copy(self, rng: np.random.Generator, row: int) -> None:
+        """The initial state and plant parameters of copy ``row`` (the arrays named in :attr:`drawn`), from
+        ``rng`` (before the effects draw theirs)."""
 
-    @property
-    def effects(self) -> tuple[Effect, ...]:
-        """The batch's effects in their draw order (reset in this order, advanced once per step)."""
-        return tuple(e for e in (self.disturbance, self.noise) if e is not None)
+    def draw(self, rngs: Sequence[np.random.Generator], rows: np.ndarray) -> None:
+        """:meth:`draw_copy` of each copy ``rows[j]`` from ``rngs[j]``. A scenario whose draws take no random
+        number (found on the first reset by drawing from a generator and checking that its state did not move)
+        sets every copy from one draw, without a loop: the same values."""
+        if self._draws_nothing is None:
+            probe = np.random.default_rng(0)
+            before = probe.bit_generator.state
+            self.draw_copy(probe, rows[0])
+            self._draws_nothing = probe.bit_generator.state == before
+        if not self._draws_nothing:
+            for rng, row in zip(rngs, rows):
+                self.draw_copy(rng, row)
+            return
+        self.draw_copy(rngs[0], rows[0])
+        for name in self.drawn:
+            values = getattr(self, name)
+            values[rows] = values[rows[0]]
+
+    def disturbance_value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """The applied disturbance (N, m_d) at the copies' times ``t`` (of copies ``rows`` only, ``t`` their
+        times, if given); zeros without one."""
+        if self.disturbance is None:
+            return np.zeros((t.shape[0], self.disturbance_channels))
+        return self.disturbance.value(t, rows)
 
     def derivatives(self, x: np.ndarray, u: np.ndarray, t: np.ndarray) -> np.ndarray:
         """x_dot (N, n) of states ``x`` under the held input ``u`` at times ``t`` (N,), for the default
@@ -180,9 +217,13 @@ class PlantBatch(KeptObservation, ABC):
     def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
         """The reference and its first two derivatives (n, 3, k) of copies ``rows`` at their current time."""
 
-    def output(self, x: np.ndarray) -> np.ndarray:
-        """The exact measured outputs (n, n_y) of states ``x`` (a new array): the state itself by default."""
-        return x.copy()
+    def output(self, rows: np.ndarray | slice) -> np.ndarray:
+        """The exact measured outputs (n, n_y) of copies ``rows`` now (a new array): the state by default."""
+        return self.x[rows].copy()
+
+    def scored_error(self, info: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The error (N, k) the reward scores, from the step's info: its ``tracking_error`` by default."""
+        return info["tracking_error"]
 
     @abstractmethod
     def observation(self, m: Measurement) -> np.ndarray:
@@ -214,7 +255,7 @@ class PlantBatch(KeptObservation, ABC):
     def measurement(self) -> Measurement:
         """What the vehicles measure now: the outputs (plus the scenario's measurement noise, one sample per
         step), the reference with two derivatives, the input applied over the last period, episode starts."""
-        y = self.output(self.x)
+        y = self.output(slice(None))
         if self.noise is not None:
             y += self.noise.value(self.t)
         return Measurement(
@@ -226,20 +267,22 @@ class PlantBatch(KeptObservation, ABC):
         """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``: the plant's draws
         (:meth:`draw`), then each effect's, in :attr:`effects` order (fixed, so seeds reproduce)."""
         rows = np.asarray(rows, dtype=int)
+        if rows.size == 0:
+            return
         self.draw(rngs, rows)
         for effect in self.effects:
             effect.reset(rngs, rows)
         self.t[rows] = 0.0
         self.step_count[rows] = 0
         self.last_input = self.last_input.copy()  # the last step's info holds the old array
-        self.last_input[rows] = 0.0
+        self.last_input[rows] = self.input_rest
         self.first[rows] = True
         if self._reference_key is self.t:  # refresh the kept reference and observation of the reset copies only
             self._reference_now[rows] = self.reference_rows(rows)
         if self._obs_key is self.t and rows.size:
             self._obs_now = self._obs_now.copy()  # the last step returned the old array
             exact = Measurement(
-                t=self.t[rows], y=self.output(self.x[rows]), reference=self.reference_rows(rows),
+                t=self.t[rows], y=self.output(rows), reference=self.reference_rows(rows),
                 last_input=self.last_input[rows], first=self.first[rows],
             )
             self._obs_now[rows] = self.observation(exact)
@@ -260,8 +303,10 @@ class PlantBatch(KeptObservation, ABC):
         if out.observation is not None:
             self._keep_observation(out.observation)
         info = out.info if out.info is not None else self.truth()
-        normalized = (out.applied - self.input_center) / self.input_half
-        effort = (normalized * normalized).sum(axis=1) / normalized.shape[1]
-        reward = self.reward_weights(info["tracking_error"], effort, out.saturated, out.code)
+        reward = self.reward_weights.of_inputs(
+            self.scored_error(info), out.applied, self.input_trim, self.input_half, out.saturated, out.code,
+        )
         info.update(applied_input=out.applied, commanded_input=command.copy(), saturated=out.saturated)
+        if out.extra is not None:
+            info.update(out.extra)
         return BatchStep(reward, out.code, self.step_count >= self.scenario.num_steps, info)

@@ -10,7 +10,7 @@ from uavgym import metrics
 from uavgym.angles import wrap_angle
 from uavgym.control import ControlSpec, Measurement
 from uavgym.effects.disturbances import (
-    PowerSinusoidSumState, StepDisturbanceState, SummedDisturbanceState, with_step,
+    PowerSinusoidSum, PowerSinusoidSumState, StepDisturbanceState, SummedDisturbanceState, with_step,
 )
 from uavgym.effects.noise import MeasurementNoiseState
 from uavgym.envs.base import BatchEnv, with_plant
@@ -48,6 +48,9 @@ DEFAULT_REWARD = TrackingReward(error_scale=EXPERT_ERROR)
 """The 6-DOF env's reward weights (:mod:`uavgym.rewards`; scale :data:`EXPERT_ERROR`): bounded per step, so
 the paper's 5.4 m initial error costs at most one unit per step and crashing never pays."""
 
+NO_DISTURBANCE = PowerSinusoidSum(amplitude=(0.0,), frequency=(0.0,), phase=(0.0,), power=(1,), channels=6)
+"""What the step kernel is given (and does not read) for a scenario without a lumped disturbance."""
+
 TERMINATION_REASONS = {
     1: "non-finite state (the simulation diverged)",
     2: f"attitude beyond |phi|, |theta| <= {plant.MAX_TILT} rad",
@@ -69,6 +72,8 @@ class TrajectoryBatch(PlantBatch):
     termination_reasons = TERMINATION_REASONS
     default_reward = DEFAULT_REWARD
     state_size = 12
+    drawn = ("x", "reference_params", "mass", "J")
+    disturbance_channels = 6
 
     def control_spec(self) -> ControlSpec:
         p = self.scenario.plant
@@ -90,27 +95,20 @@ class TrajectoryBatch(PlantBatch):
         parts = self.disturbance.parts if isinstance(self.disturbance, SummedDisturbanceState) else [self.disturbance]
         self._sum = next((q for q in parts if isinstance(q, PowerSinusoidSumState)), None)
         self._step = next((q for q in parts if isinstance(q, StepDisturbanceState)), None)
-        self._terms = _disturbance_terms(self._sum.spec if self._sum is not None else None)
+        self._terms = (self._sum.spec if self._sum is not None else NO_DISTURBANCE).kernel_terms()
         self._no_disturbance = np.zeros((n, 3, 6))
-        # a scenario that draws nothing at reset starts every copy from the same values (set without a loop)
-        self._fixed_start = _starts_fixed(sc)
         self._obs_scale = np.repeat(
             [OBS_POSITION, OBS_VELOCITY, OBS_ANGLE, OBS_ANGLE, OBS_RATE, OBS_VELOCITY, OBS_ACCELERATION], [3, 3, 2, 1, 3, 3, 3]
         )
         self._fine_scale = np.asarray(EXPERT_ERROR)
 
-    def draw(self, rngs: Sequence[np.random.Generator], rows: np.ndarray) -> None:
-        """Per copy: initial state, reference, mass and inertia factors (the disturbance and noise draw after)."""
-        if self._fixed_start is not None:
-            self.x[rows], self.reference_params[rows], self.mass[rows], self.J[rows] = self._fixed_start
-            return
+    def draw_copy(self, rng: np.random.Generator, row: int) -> None:
+        """Initial state, reference, mass and inertia factors (the disturbance and noise draw after these)."""
         p = self.scenario.plant
-        for rng, row in zip(rngs, rows):
-            self.x[row] = self.scenario.sample_initial_state(rng)
-            self.reference_params[row] = self.scenario.sample_reference(rng)
-            mass_factor, inertia_factor = self.scenario.sample_model_scale(rng)
-            self.mass[row] = p.mass * mass_factor
-            self.J[row] = p.J * inertia_factor
+        self.x[row] = self.scenario.sample_initial_state(rng)
+        self.reference_params[row] = self.scenario.sample_reference(rng)
+        mass_factor, inertia_factor = self.scenario.sample_model_scale(rng)
+        self.mass[row], self.J[row] = p.mass * mass_factor, p.J * inertia_factor
 
     def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
         """[x_d, y_d, z_d, psi_d] and their first two derivatives (n, 3, 4) of copies ``rows``."""
@@ -148,11 +146,10 @@ class TrajectoryBatch(PlantBatch):
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
         r = slice(None) if rows is None else np.asarray(rows, dtype=int)
         t, x, ref = self.t[r], self.x[r], self.reference()[r]
-        d = self.disturbance.value(t, rows) if self.disturbance is not None else np.zeros((x.shape[0], 6))
         return {
             "time": t.copy(), "position": x[:, 0:3].copy(), "attitude": x[:, 3:6].copy(), "velocity": x[:, 6:9].copy(),
             "euler_rate": x[:, 9:12].copy(), "reference": ref[:, 0].copy(), "tracking_error": self.tracking_error(x, ref),
-            "disturbance": d,
+            "disturbance": self.disturbance_value(t, rows),
         }
 
     def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
@@ -179,34 +176,6 @@ class TrajectoryBatch(PlantBatch):
             "tracking_error": err, "disturbance": d_now, "body_input": body,
         }
         return Period(x_new, applied, sat_mask, code, info, obs)
-
-
-def _disturbance_terms(spec: Any) -> tuple:
-    """The terms of a :class:`PowerSinusoidSum` as the step kernel takes them (placeholders for None)."""
-    if spec is None:
-        return np.zeros(1), np.zeros(1), np.zeros(1), np.ones(1, dtype=np.int64), 0.0, 1.0
-    return (
-        np.asarray(spec.amplitude, dtype=float), np.asarray(spec.frequency, dtype=float),
-        np.asarray(spec.phase, dtype=float), np.asarray(spec.power, dtype=np.int64),
-        float(spec.decay_amplitude), float(spec.decay_time),
-    )
-
-
-def _starts_fixed(scenario: TrajectoryScenario) -> tuple | None:
-    """``(x0, reference parameters, mass, J)`` of every copy's start if the scenario draws no random number for
-    them at reset (what ``TrajectoryBatch.draw`` would set), else None.
-
-    Found by running the draws on a generator and checking that its state did not move, so a scenario that
-    starts to draw numbers is never taken for a fixed one.
-    """
-    rng = np.random.default_rng(0)
-    before = rng.bit_generator.state
-    x0 = scenario.sample_initial_state(rng)
-    ref0 = scenario.sample_reference(rng)
-    mass_factor, inertia_factor = scenario.sample_model_scale(rng)
-    if rng.bit_generator.state != before:
-        return None
-    return x0, ref0, scenario.plant.mass * mass_factor, scenario.plant.J * inertia_factor
 
 
 class QuadrotorTrajectoryEnv(BatchEnv):

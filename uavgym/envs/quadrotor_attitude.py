@@ -59,6 +59,8 @@ class AttitudeBatch(PlantBatch):
     termination_reasons = TERMINATION_REASONS
     default_reward = DEFAULT_REWARD
     state_size = 6
+    drawn = ("x", "J")
+    disturbance_channels = 3
 
     def control_spec(self) -> ControlSpec:
         params = self.scenario.plant
@@ -81,25 +83,25 @@ class AttitudeBatch(PlantBatch):
         self._step = next((p for p in parts if isinstance(p, StepDisturbanceState)), None)
         if self._sinusoid is not None and self._sinusoid.spec.channels != 3:
             raise ValueError(f"the attitude disturbance must have 3 channels (N m), got {self._sinusoid.spec.channels}")
-        # Performance internals (none changes a result): the reference depends on the time alone and
-        # t = step_count * dt, so an episode's references are evaluated once, here, and looked up by step count;
-        # a scenario that draws nothing at reset starts every copy from the same values, set without a loop.
+        # Performance internal (it changes no result): the reference depends on the time alone and
+        # t = step_count * dt, so an episode's references are evaluated once, here, and looked up by step count.
         self._reference_table = (
             sc.reference(np.arange(sc.num_steps + 1) * self.dt) if sc.num_steps < REFERENCE_TABLE_MAX_STEPS else None
         )
-        self._fixed_start = _starts_fixed(sc)
         self._obs_scale = np.repeat([OBS_ANGLE, OBS_RATE, OBS_ANGLE, OBS_RATE, OBS_ERROR, sc.plant.torque_limit], 3)
         self._fine_scale = np.asarray(EXPERT_ERROR)
+        # what the kernel reads besides the copies' arrays (the placeholders for an absent part are not read)
         self._no_sinusoid = np.zeros((n, 3, 3))
+        self._shared = (
+            self._sinusoid is not None, self._step.time if self._step is not None else self._fine_scale,
+            self._step is not None, self.dt, self.substeps, float(sc.plant.torque_limit), plant.MAX_TILT, plant.MAX_RATE,
+            self._obs_scale, self._fine_scale,
+        )
 
-    def draw(self, rngs: Sequence[np.random.Generator], rows: np.ndarray) -> None:
-        """Per copy: initial state, then the inertia factor (the disturbance and noise draw after these)."""
-        if self._fixed_start is not None:
-            self.x[rows], self.J[rows] = self._fixed_start
-            return
-        for rng, row in zip(rngs, rows):
-            self.x[row] = self.scenario.sample_initial_state(rng)
-            self.J[row] = self.scenario.plant.J * self.scenario.sample_inertia_scale(rng)
+    def draw_copy(self, rng: np.random.Generator, row: int) -> None:
+        """The initial state, then the inertia factor (the disturbance and noise draw after these)."""
+        self.x[row] = self.scenario.sample_initial_state(rng)
+        self.J[row] = self.scenario.plant.J * self.scenario.sample_inertia_scale(rng)
 
     def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
         """Theta_d and its first two derivatives (n, 3, 3), from the table when the episode fits it."""
@@ -121,10 +123,9 @@ class AttitudeBatch(PlantBatch):
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
         r = slice(None) if rows is None else np.asarray(rows, dtype=int)
         ref, x, t = self.reference()[r, 0], self.x[r], self.t[r]
-        d = self.disturbance.value(t, rows) if self.disturbance is not None else np.zeros((x.shape[0], 3))
         return {
             "time": t.copy(), "attitude": x[:, :3].copy(), "rate": x[:, 3:].copy(), "reference": ref.copy(),
-            "tracking_error": x[:, :3] - ref, "disturbance": d,
+            "tracking_error": x[:, :3] - ref, "disturbance": self.disturbance_value(t, rows),
         }
 
     def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
@@ -135,13 +136,12 @@ class AttitudeBatch(PlantBatch):
         x_new, applied, err, d_now = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
         sat_mask, code = np.empty((n, 3), dtype=bool), np.empty(n, dtype=np.int64)
         obs = np.empty((n, OBS_SIZE), dtype=np.float32)
-        dist = sin.params if sin is not None else self._no_sinusoid  # not read without a sinusoid
-        heights, times = (step.params, step.time) if step is not None else (applied, self._fine_scale)  # nor these
+        dist = sin.params if sin is not None else self._no_sinusoid
+        heights = step.params if step is not None else applied
         self.run_kernel(
             _kernel_module().step,
             (self.x, command, self.J, dist, heights, t0, t, ref, x_new, applied, sat_mask, code, err, d_now, obs),
-            (sin is not None, times, step is not None, self.dt, self.substeps, float(self.scenario.plant.torque_limit),
-             plant.MAX_TILT, plant.MAX_RATE, self._obs_scale, self._fine_scale),
+            self._shared,
         )
         info = {
             "time": t.copy(), "attitude": x_new[:, :3].copy(), "rate": x_new[:, 3:].copy(),
@@ -161,20 +161,6 @@ def _kernel_module():
 
 
 _KERNEL = None
-
-
-def _starts_fixed(scenario: AttitudeScenario) -> tuple[np.ndarray, np.ndarray] | None:
-    """``(x0, J)`` of every copy's start if the scenario draws no random number for them at reset (what
-    ``AttitudeBatch.draw`` would set), else None.
-
-    Found by running the draws on a generator and checking that its state did not move, so a scenario that
-    starts to draw numbers is never taken for a fixed one.
-    """
-    rng = np.random.default_rng(0)
-    before = rng.bit_generator.state
-    x0 = scenario.sample_initial_state(rng)
-    J0 = scenario.plant.J * scenario.sample_inertia_scale(rng)
-    return (x0, J0) if rng.bit_generator.state == before else None
 
 
 class QuadrotorAttitudeEnv(BatchEnv):

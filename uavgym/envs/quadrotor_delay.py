@@ -6,14 +6,17 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from uavgym import kernels, metrics
+from uavgym import metrics
 from uavgym.control import ControlSpec, Measurement
-from uavgym.envs.base import BatchEnv, KeptObservation
 from uavgym.effects.delay import TimeDelayState
-from uavgym.effects.disturbances import FilteredWhiteNoiseState, StepDisturbanceState, with_step
+from uavgym.effects.disturbances import (
+    FilteredWhiteNoiseState, StepDisturbanceState, SummedDisturbanceState, with_step,
+)
 from uavgym.effects.noise import MeasurementNoiseState
 from uavgym.effects.saturation import saturate_about
-from uavgym.integrators import integrate_zoh, substeps_for
+from uavgym.envs.base import BatchEnv
+from uavgym.envs.batch import Period, PlantBatch
+from uavgym.integrators import integrate_zoh
 from uavgym.plants import quadrotor_delay as plant
 from uavgym.render import Scene, aerospace_rotation
 from uavgym.rewards import TrackingReward
@@ -42,148 +45,78 @@ TERMINATION_REASONS = {
 }
 
 
-class DelayBatch(KeptObservation):
+class DelayBatch(PlantBatch):
     """N copies of a paper-002 plant with delays in one scenario, stepped together (the env's batch-first core).
 
     Per control period: the command is saturated (:func:`uavgym.effects.saturation.saturate_about`, around the
     middle of each input's range), pushed into the input delay line, and the input that comes out (the one
-    applied h1 earlier) drives the plant, held over the period with the disturbance sampled at the
-    period's start (zero-order hold of both); RK4 sub-steps integrate the plant. The new state goes into the
-    measurement delay line; what comes out is the measurement. Before t = 0 the plant was at rest at x(0)
+    applied h1 earlier) drives the plant, held over the period with the disturbance (gusts plus load steps)
+    sampled at the period's start (zero-order hold of both); RK4 sub-steps integrate the plant (the
+    quadrotor's through :func:`uavgym.kernels.quadrotor_delay.integrate_quadrotor`). The new state goes into
+    the measurement delay line; what comes out is the measurement. Before t = 0 the plant was at rest at x(0)
     under the trim input (hover thrust), which fills both lines at reset.
-
-    Same interface as :class:`uavgym.envs.quadrotor_attitude.AttitudeBatch`: ``reset(rngs, rows)``,
-    ``measurement()``, ``observation(m)``, ``current_observation()``, ``truth(rows)``, ``step(command)``,
-    ``spec``.
     """
 
-    def __init__(self, scenario: DelayScenario, num_envs: int, reward: TrackingReward) -> None:
-        p = scenario.plant
-        self.scenario, self.params, self.num_envs, self.reward_weights = scenario, p, num_envs, reward
-        self.dt = scenario.control_period
-        self.substeps = substeps_for(scenario.control_period, scenario.physics_step)
-        self.m, self.n = scenario.channels, len(p.state_names)
-        self.quadrotor = isinstance(p, plant.QuadrotorParams)
-        self.low, self.high = p.input_low, p.input_high
-        self.center, self.half = 0.5 * (self.low + self.high), 0.5 * (self.high - self.low)
-        self.trim = p.trim
-        self.position_index = np.asarray(p.position_index)
-        self.model = scenario.model()
-        self.spec = ControlSpec(
-            dt=self.dt,
-            input_low=self.low.copy(),
-            input_high=self.high.copy(),
-            model=self.model,
-            input_names=tuple(p.input_names),
-            observe=self.observation,
-            observation_size=self.n + 4 * self.m,
-        )
-        state_scale = p.obs_scale()
-        self._obs_scale = np.concatenate(
-            [state_scale, state_scale[self.position_index], np.full(self.m, OBS_ERROR)]
-        )
-        self.delay = TimeDelayState(scenario.delay, num_envs, self.dt, self.m, p.state_axis)
-        self.gust = FilteredWhiteNoiseState(scenario.gust, num_envs, self.dt) if scenario.gust is not None else None
-        self.load = with_step(StepDisturbanceState(scenario.load, num_envs) if scenario.load is not None else None,
-                              scenario.step_disturbance, num_envs)
-        self.noise = (MeasurementNoiseState(scenario.measurement_noise, num_envs)
-                      if scenario.measurement_noise is not None else None)
-        self.keeps_observation = self.noise is None
-        self.x = np.zeros((num_envs, self.n))
-        self.y = np.zeros((num_envs, self.n))
-        self.t = np.zeros(num_envs)
-        self.step_count = np.zeros(num_envs, dtype=np.int64)
-        self.last_input = np.tile(self.trim, (num_envs, 1))
-        self.first = np.ones(num_envs, dtype=bool)
-        self.gain_scale = np.ones((num_envs, self.m))
-        # Performance internals (none changes a result): the observation of the current measurement is kept
-        # once a step has computed it (reset refreshes the reset copies only); the quadrotor plant is
-        # integrated by its compiled twin when kernels are on.
-        #: integrate the quadrotor plant with :func:`uavgym.kernels.quadrotor_delay.integrate_quadrotor`
-        #: (same arithmetic, one loop over the copies). False: the numpy code (the specification).
-        self.use_kernel = kernels.enabled() and self.quadrotor
-        self._fixed_start = _starts_fixed(scenario)
-
-    # ---------------------------------------------------------------- episode start
-
-    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
-
-        Draw order per copy (fixed, so seeds reproduce): initial state, plant-gain factor, delays, gusts,
-        load steps, measurement noise.
-        """
-        rows = np.asarray(rows, dtype=int)
-        rngs = list(rngs)
-        if self._fixed_start is not None:  # the scenario draws neither: set what the draws below give
-            self.x[rows], self.gain_scale[rows] = self._fixed_start
-        else:
-            for rng, row in zip(rngs, rows):
-                self.x[row] = self.scenario.sample_initial_state(rng)
-                self.gain_scale[row] = self.scenario.sample_gain_scale(rng)
-        self.delay.reset(rngs, rows, self.trim, self.x[rows])
-        if self.gust is not None:
-            self.gust.reset(rngs, rows)
-        if self.load is not None:
-            self.load.reset(rngs, rows)
-        if self.noise is not None:
-            self.noise.reset(rngs, rows)
-        self.y = self.y.copy()
-        self.y[rows] = self.x[rows]
-        kept = self._obs_now if self._obs_key is self.t else None
-        self.t = self.t.copy()
-        self.t[rows] = 0.0
-        self.step_count[rows] = 0
-        self.last_input = self.last_input.copy()
-        self.last_input[rows] = self.trim
-        self.first[rows] = True
-        if kept is not None:  # refresh the kept observation of the reset copies only
-            kept = kept.copy()  # the last step returned the old array
-            kept[rows] = self.observation(self._measurement_rows(rows))
-            self._keep_observation(kept)
-
-    # ---------------------------------------------------------------- what is known
+    scenario_type = DelayScenario
+    termination_reasons = TERMINATION_REASONS
+    default_reward = DEFAULT_REWARD
+    drawn = ("x", "gain_scale")
 
     @property
-    def plant_input_steps(self) -> np.ndarray:
-        """The plant's input delay of each copy and channel (N, m), control periods."""
-        return self.delay.input_steps
+    def state_size(self) -> int:
+        return len(self.scenario.plant.state_names)
 
-    def disturbance_now(self) -> np.ndarray:
-        """True w (N, m) held over the period that starts now (input units; acceleration for (35))."""
-        w = np.zeros((self.num_envs, self.m))
-        if self.gust is not None:
-            w = w + self.gust.value(self.t)
-        if self.load is not None:
-            w = w + self.load.value(self.t)
-        return w
-
-    def reference_at(self, t: np.ndarray) -> np.ndarray:
-        """r and its first two derivatives, (N, 3, m)."""
-        return self.scenario.reference(t)
-
-    def measurement(self) -> Measurement:
-        """What the vehicle knows now: the state measured h2 late, y(t) = x(t - h2) (1), plus the scenario's
-        ``measurement_noise`` if any (:class:`~uavgym.effects.noise.MeasurementNoiseState`, one sample per step)."""
-        y = self.y.copy()
-        if self.noise is not None:
-            y += self.noise.at(self.step_count)
-        return Measurement(
-            t=self.t.copy(),
-            y=y,
-            reference=self.reference_at(self.t),
-            last_input=self.last_input.copy(),
-            first=self.first.copy(),
+    def control_spec(self) -> ControlSpec:
+        p, m = self.scenario.plant, self.scenario.channels
+        return ControlSpec(
+            dt=self.dt, input_low=p.input_low.copy(), input_high=p.input_high.copy(), model=self.scenario.model(),
+            input_names=tuple(p.input_names), observe=self.observation, observation_size=self.state_size + 4 * m,
         )
 
-    def _measurement_rows(self, rows: np.ndarray, reference: np.ndarray | None = None) -> Measurement:
-        """``measurement()`` of copies ``rows`` only (not copied: for computing, not for keeping)."""
-        return Measurement(
-            t=self.t[rows],
-            y=self.y[rows],
-            reference=self.reference_at(self.t[rows]) if reference is None else reference,
-            last_input=self.last_input[rows],
-            first=self.first[rows],
-        )
+    def setup(self) -> None:
+        sc, p, n = self.scenario, self.scenario.plant, self.num_envs
+        self.quadrotor = isinstance(p, plant.QuadrotorParams)
+        self.input_trim = self.input_rest = p.trim
+        self.position_index = np.asarray(p.position_index)
+        state_scale = p.obs_scale()
+        self._obs_scale = np.concatenate([state_scale, state_scale[self.position_index], np.full(sc.channels, OBS_ERROR)])
+        self.delay = TimeDelayState(sc.delay, n, self.dt, sc.channels, p.state_axis)
+        self.y = np.zeros((n, self.state_size))
+        self.gain_scale = np.ones((n, sc.channels))
+        gust = FilteredWhiteNoiseState(sc.gust, n, self.dt) if sc.gust is not None else None
+        load = with_step(StepDisturbanceState(sc.load, n) if sc.load is not None else None, sc.step_disturbance, n)
+        parts = [e for e in (gust, load) if e is not None]
+        self.disturbance = SummedDisturbanceState(parts) if parts else None
+        self.noise = MeasurementNoiseState(sc.measurement_noise, n) if sc.measurement_noise is not None else None
+        if self.quadrotor:
+            self.envelope = ((slice(0, 2), plant.MAX_TILT), (slice(3, 6), plant.MAX_RATE), (slice(6, 7), plant.MAX_ALTITUDE))
+        else:
+            self.envelope = ((slice(0, 1), plant.MAX_TILT), (slice(1, 2), plant.MAX_RATE))
+
+    def draw_copy(self, rng: np.random.Generator, row: int) -> None:
+        """Initial state and plant-gain factor (then the delays, gusts, load steps and noise draw theirs)."""
+        self.x[row] = self.scenario.sample_initial_state(rng)
+        self.gain_scale[row] = self.scenario.sample_gain_scale(rng)
+
+    def draw(self, rngs: Sequence[np.random.Generator], rows: np.ndarray) -> None:
+        """The copies' draws, then their delays, with both lines filled with the rest before t = 0."""
+        super().draw(rngs, rows)
+        self.delay.reset(rngs, rows, self.input_rest, self.x[rows])
+        self.y = self.y.copy()  # the measurement line returned the old array
+        self.y[rows] = self.x[rows]
+
+    def _held_disturbance(self, t: np.ndarray) -> np.ndarray:
+        """True w (N, m) held over the period that starts at ``t`` (input units; acceleration for (35))."""
+        w = np.zeros((self.num_envs, self.scenario.channels))
+        return w if self.disturbance is None else w + self.disturbance.value(t)
+
+    def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
+        """r and its first two derivatives, (n, 3, m)."""
+        return self.scenario.reference(self.t[rows])
+
+    def output(self, rows: np.ndarray | slice) -> np.ndarray:
+        """The state measured h2 late, y(t) = x(t - h2) (1)."""
+        return self.y[rows].copy()
 
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, n + 4 m) built from a measurement (see the env docstring)."""
@@ -193,121 +126,41 @@ class DelayBatch(KeptObservation):
         u = self.spec.normalize(m.last_input)
         return np.concatenate([scaled, u, fine_error(err, EXPERT_ERROR)], axis=1).astype(np.float32)
 
-    def truth(self, rows: np.ndarray | None = None, reference: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given).
-
-        ``reference``: ``reference_at(self.t)`` if the caller has it (all copies).
-        """
-        if rows is not None:
-            rows = np.asarray(rows, dtype=int)
-            ref = self.reference_at(self.t[rows])[:, 0]
-            out = self.x[rows][:, self.position_index]
-            return {
-                "time": self.t[rows],
-                "state": self.x[rows],
-                "output": out,
-                "reference": ref,
-                "tracking_error": out - ref,
-                "disturbance": self.disturbance_now()[rows],
-            }
-        ref = (self.reference_at(self.t) if reference is None else reference)[:, 0]
-        out = self.x[:, self.position_index]
+    def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
+        r = slice(None) if rows is None else np.asarray(rows, dtype=int)
+        ref, x = self.reference()[r, 0], self.x[r]
+        out = x[:, self.position_index]
         return {
-            "time": self.t.copy(),
-            "state": self.x.copy(),
-            "output": out,
-            "reference": ref,
-            "tracking_error": out - ref,
-            "disturbance": self.disturbance_now(),
+            "time": self.t[r].copy(), "state": x.copy(), "output": out, "reference": ref.copy(), "tracking_error": out - ref,
+            "disturbance": self._held_disturbance(self.t)[r],
         }
 
-    # ---------------------------------------------------------------- one control period
+    def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
+        """Saturate, delay the input (``delayed_input``: the input that acted over the period, u(t - h1)),
+        integrate with it and the disturbance held, delay the state into the measurement, check the envelope."""
+        applied, saturated = saturate_about(command, self.input_center, self.input_half)
+        acting = self.delay.input_line.push(applied)
+        x_new = self._integrate(acting, self._held_disturbance(t0))
+        self.y = self.delay.output_line.push(x_new)
+        return Period(x_new, applied, saturated, self.termination_code(x_new), extra={"delayed_input": acting})
 
     def _integrate(self, acting: np.ndarray, w: np.ndarray) -> np.ndarray:
-        p = self.params
-        if self.quadrotor:
-            inertia = np.ascontiguousarray(p.I / self.gain_scale[:, :3])
-            mass = p.mass / self.gain_scale[:, 3]
-            omega_r = plant.rotor_speed_sum(acting, p)
-            if self.use_kernel:
+        p = self.scenario.plant
+        with np.errstate(all="ignore"):
+            if self.quadrotor:
                 from uavgym.kernels import quadrotor_delay as kernel
 
                 out = np.empty_like(self.x)
-                with np.errstate(all="ignore"):
-                    jr = p.rotor_inertia * omega_r
-                    kernel.integrate_quadrotor(
-                        self.x, np.ascontiguousarray(acting), np.ascontiguousarray(w, dtype=float), inertia,
-                        np.ascontiguousarray(mass), jr, self.dt, self.substeps, out,
-                    )
+                self.run_kernel(kernel.integrate_quadrotor, (
+                    self.x, np.ascontiguousarray(acting), np.ascontiguousarray(w, dtype=float),
+                    np.ascontiguousarray(p.I / self.gain_scale[:, :3]), np.ascontiguousarray(p.mass / self.gain_scale[:, 3]),
+                    p.rotor_inertia * plant.rotor_speed_sum(acting, p), out,
+                ), (self.dt, self.substeps))
                 return out
-
-            def f(x: np.ndarray, tau: float) -> np.ndarray:
-                return plant.quadrotor_derivatives(x, acting, w, inertia, mass, p.rotor_inertia, omega_r)
-        else:
             b = p.b * self.gain_scale
-
-            def f(x: np.ndarray, tau: float) -> np.ndarray:
-                return plant.double_integrator_derivatives(x, acting, w, b)
-
-        with np.errstate(all="ignore"):
-            return integrate_zoh(f, self.x, self.dt, self.substeps)
-
-    def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """Apply physical commands (N, m) for one control period.
-
-        :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
-            truncated (N,), and the truth after the step plus ``applied_input`` (the saturated command, which
-            enters the delay line), ``delayed_input`` (the input that acted on the plant over the step,
-            u(t - h1)), ``commanded_input`` and ``saturated``.
-        """
-        command = np.asarray(command, dtype=float)
-        if command.shape != (self.num_envs, self.m):
-            raise ValueError(f"command must have shape {(self.num_envs, self.m)}, got {command.shape}")
-        applied, sat_mask = saturate_about(command, self.center, self.half)
-        acting = self.delay.input_line.push(applied)
-        w = self.disturbance_now()
-        if self.gust is not None:
-            self.gust.advance()
-        x_new = self._integrate(acting, w)
-        self.step_count = self.step_count + 1
-        self.t = self.step_count * self.dt
-        self.x = x_new
-        self.y = self.delay.output_line.push(x_new)
-        self.last_input = applied
-        self.first = np.zeros(self.num_envs, dtype=bool)
-
-        finite = np.isfinite(x_new).all(axis=1)
-        size = np.nan_to_num(np.abs(x_new), nan=np.inf)
-        if self.quadrotor:
-            tilt = (size[:, :2] > plant.MAX_TILT).any(axis=1)
-            fast = (size[:, 3:6] > plant.MAX_RATE).any(axis=1)
-            high = size[:, 6] > plant.MAX_ALTITUDE
-        else:
-            tilt = size[:, 0] > plant.MAX_TILT
-            fast = size[:, 1] > plant.MAX_RATE
-            high = np.zeros(self.num_envs, dtype=bool)
-        code = np.where(finite, np.where(tilt, 2, np.where(fast, 3, np.where(high, 4, 0))), 1)
-        truncated = self.step_count >= self.scenario.num_steps
-
-        reference = self.reference_at(self.t)
-        info = self.truth(reference=reference)
-        rw = self.reward_weights
-        effort = np.mean(((applied - self.trim) / self.half) ** 2, axis=1)
-        reward = rw(info["tracking_error"], effort, sat_mask, code)
-        info.update(applied_input=applied, delayed_input=acting, commanded_input=command.copy(), saturated=sat_mask)
-        # the observation of the new measurement, kept for current_observation()
-        self._keep_observation(self.observation(self._measurement_rows(slice(None), reference)))
-        return reward, code, truncated, info
-
-
-def _starts_fixed(scenario: DelayScenario) -> tuple[np.ndarray, np.ndarray] | None:
-    """``(x0, gain factors)`` of every copy's start if the scenario draws no random number for them at reset
-    (what the first two draws of ``DelayBatch.reset`` give), else None. Found by running the draws on a
-    generator and checking that its state did not move."""
-    rng = np.random.default_rng(0)
-    before = rng.bit_generator.state
-    x0, gain = scenario.sample_initial_state(rng), scenario.sample_gain_scale(rng)
-    return (x0, gain) if rng.bit_generator.state == before else None
+            return integrate_zoh(lambda x, tau: plant.double_integrator_derivatives(x, acting, w, b), self.x, self.dt,
+                                 self.substeps)
 
 
 class QuadrotorDelayEnv(BatchEnv):
@@ -384,17 +237,13 @@ class QuadrotorDelayEnv(BatchEnv):
     else raises a ValueError naming it, before the env changes).
     """
 
-    termination_reasons = TERMINATION_REASONS
+    batch_type = DelayBatch
     headline_metric = "rms"
     """The :meth:`episode_metrics` key the learned-vs-model-based comparison is about: steady-state RMS of the tracking-error norm (paper 002's attitude/altitude comparison)."""
-    default_reward = DEFAULT_REWARD
 
     def __init__(self, scenario: str | DelayScenario = "paper-hover", reward: TrackingReward | None = None,
                  render_mode: str | None = None) -> None:
-        self._check_render_mode(render_mode)
-        self.scenario = get_scenario(scenario)
-        self.params = self.scenario.plant
-        self._use_batch(DelayBatch(self.scenario, 1, self._reward(reward)))
+        super().__init__(get_scenario(scenario), reward, render_mode)
 
     def _scene(self, truth: Mapping[str, Any], last_input: np.ndarray) -> Scene:
         """The vehicle at its true angles and height, the reference angles and height in orange, the error

@@ -6,13 +6,13 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from uavgym import kernels, metrics
+from uavgym import metrics
 from uavgym.control import ControlSpec, Measurement
 from uavgym.effects.disturbances import SinusoidalDisturbanceState, with_step
 from uavgym.effects.noise import MeasurementNoiseState
 from uavgym.effects.saturation import saturate_about
 from uavgym.envs.base import BatchEnv
-from uavgym.integrators import integrate_zoh, substeps_for
+from uavgym.envs.batch import Period, PlantBatch
 from uavgym.plants import slung_load as plant
 from uavgym.render import Scene, rotation_to
 from uavgym.rewards import TrackingReward
@@ -55,103 +55,60 @@ TERMINATION_REASONS = {
 }
 
 
-class SlungLoadBatch:
+class SlungLoadBatch(PlantBatch):
     """N copies of the quadrotor slung-load system in one scenario, stepped together (the env's core).
 
     Per control period the command U1 is saturated (:func:`uavgym.effects.saturation.saturate_about`, around the
     middle of each input's range) and held, the disturbance is sampled at the period's start and held
-    (zero-order hold of both), and RK4 sub-steps integrate :func:`uavgym.plants.slung_load.derivatives`
-    with each copy's own payload mass and cable length. Same interface as
-    :class:`uavgym.envs.quadrotor_attitude.AttitudeBatch`: ``reset(rngs, rows)``, ``measurement()``,
-    ``observation(m)``, ``truth(rows)``, ``step(command)``, ``spec``.
+    (zero-order hold of both), and RK4 sub-steps integrate the model of :mod:`uavgym.plants.slung_load`
+    (:func:`uavgym.kernels.slung_load.integrate`) with each copy's own payload mass and cable length. The
+    reward scores e = [p_Q - p_Qd, rho_x, rho_y] (:meth:`scored_error`).
     """
 
-    def __init__(self, scenario: SlungLoadScenario, num_envs: int, reward: TrackingReward) -> None:
-        p = scenario.plant  # the nominal plant the controllers are told (spec.model)
-        self.scenario, self.num_envs, self.reward_weights = scenario, num_envs, reward
-        self.params = scenario.simulated_plant()  # the plant simulated
-        self.dt = scenario.control_period
-        self.substeps = substeps_for(scenario.control_period, scenario.physics_step)
-        self.low, self.high = p.input_low, p.input_high
-        self.center, self.half = 0.5 * (self.low + self.high), 0.5 * (self.high - self.low)
-        self.trim = p.trim
-        self.spec = ControlSpec(
-            dt=self.dt,
-            input_low=self.low.copy(),
-            input_high=self.high.copy(),
-            model=p,
-            input_names=plant.INPUT_NAMES,
-            observe=self.observation,
-            observation_size=OBS_SIZE,
+    scenario_type = SlungLoadScenario
+    termination_reasons = TERMINATION_REASONS
+    default_reward = DEFAULT_REWARD
+    state_size = 10
+    drawn = ("x", "load_mass", "cable_length")
+    disturbance_channels = 3
+
+    @property
+    def params(self) -> plant.SlungLoadParams:
+        """The plant as simulated (the scenario's ``plant``, the controllers' model, with its quadrotor mass
+        times ``quad_mass_factor``)."""
+        return self._simulated
+
+    def control_spec(self) -> ControlSpec:
+        p = self.scenario.plant  # the nominal plant the controllers are told (spec.model)
+        return ControlSpec(
+            dt=self.dt, input_low=p.input_low.copy(), input_high=p.input_high.copy(), model=p,
+            input_names=plant.INPUT_NAMES, observe=self.observation, observation_size=OBS_SIZE,
         )
+
+    def setup(self) -> None:
+        sc, p, n = self.scenario, self.scenario.plant, self.num_envs
+        self._simulated = sc.simulated_plant()
+        self.input_trim = self.input_rest = p.trim
+        self.load_mass = np.full(n, p.load_mass)
+        self.cable_length = np.full(n, p.cable_length)
+        self.disturbance = with_step(
+            SinusoidalDisturbanceState(sc.disturbance, n) if sc.disturbance is not None else None, sc.step_disturbance, n,
+        )
+        self.noise = MeasurementNoiseState(sc.measurement_noise, n) if sc.measurement_noise is not None else None
         self._fine_scale = np.asarray(EXPERT_ERROR)
         self._obs_scale = np.repeat(
             [OBS_POSITION, OBS_VELOCITY, OBS_ANGLE, OBS_RATE, OBS_VELOCITY, OBS_ACCELERATION], [3, 3, 2, 2, 3, 3]
         )
-        self.x = np.zeros((num_envs, 10))
-        self.t = np.zeros(num_envs)
-        self.step_count = np.zeros(num_envs, dtype=np.int64)
-        self.last_input = np.tile(self.trim, (num_envs, 1))
-        self.first = np.ones(num_envs, dtype=bool)
-        self.load_mass = np.full(num_envs, p.load_mass)
-        self.cable_length = np.full(num_envs, p.cable_length)
-        self.disturbance = with_step(
-            SinusoidalDisturbanceState(scenario.disturbance, num_envs) if scenario.disturbance is not None else None,
-            scenario.step_disturbance, num_envs,
-        )
-        self.noise = (MeasurementNoiseState(scenario.measurement_noise, num_envs)
-                      if scenario.measurement_noise is not None else None)
-        #: integrate with :func:`uavgym.kernels.slung_load.integrate` (same arithmetic, one compiled loop over
-        #: the copies; a performance choice that changes no result beyond rounding). False: the numpy code.
-        self.use_kernel = kernels.enabled()
 
-    # ---------------------------------------------------------------- episode start
+    def draw_copy(self, rng: np.random.Generator, row: int) -> None:
+        """Initial state, payload mass, cable length
+        (:meth:`~uavgym.scenarios.slung_load.SlungLoadScenario.sample_start`); the disturbance and the
+        measurement noise draw after these."""
+        self.x[row], self.load_mass[row], self.cable_length[row] = self.scenario.sample_start(rng)
 
-    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
-
-        Draw order per copy (fixed, so seeds reproduce): initial state, payload mass, cable length
-        (:meth:`~uavgym.scenarios.slung_load.SlungLoadScenario.sample_start`), then the disturbance, then the
-        measurement noise.
-        """
-        rows = np.asarray(rows, dtype=int)
-        rngs = list(rngs)
-        for rng, row in zip(rngs, rows):
-            self.x[row], self.load_mass[row], self.cable_length[row] = self.scenario.sample_start(rng)
-        if self.disturbance is not None:
-            self.disturbance.reset(rngs, rows)
-        if self.noise is not None:
-            self.noise.reset(rngs, rows)
-        self.t = self.t.copy()
-        self.t[rows] = 0.0
-        self.step_count[rows] = 0
-        self.last_input = self.last_input.copy()
-        self.last_input[rows] = self.trim
-        self.first[rows] = True
-
-    # ---------------------------------------------------------------- what is known
-
-    def disturbance_now(self) -> np.ndarray:
-        """True d (N, 3), N, held over the period that starts now."""
-        if self.disturbance is None:
-            return np.zeros((self.num_envs, 3))
-        return self.disturbance.value(self.t)
-
-    def measurement(self) -> Measurement:
-        """What the vehicle measures now: the full state (position and velocity from the navigation filter,
-        swing angles and rates from a cable encoder or camera; exact, our choice, or with the scenario's
-        ``measurement_noise``: :class:`~uavgym.effects.noise.MeasurementNoiseState`, one sample per step), the
-        reference with its two derivatives, the input applied over the last period."""
-        y = self.x.copy()
-        if self.noise is not None:
-            y += self.noise.at(self.step_count)
-        return Measurement(
-            t=self.t.copy(),
-            y=y,
-            reference=self.scenario.reference(self.t),
-            last_input=self.last_input.copy(),
-            first=self.first.copy(),
-        )
+    def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
+        """p_Qd and its first two derivatives (n, 3, 3)."""
+        return self.scenario.reference(self.t[rows])
 
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, 24) built from a measurement (see the env docstring)."""
@@ -166,75 +123,42 @@ class SlungLoadBatch:
 
     def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
-        sel = slice(None) if rows is None else np.asarray(rows, dtype=int)
-        x, t = self.x[sel], self.t[sel]
-        ref = self.scenario.reference(t)[:, 0]
-        m, l = self.load_mass[sel], self.cable_length[sel]
+        r = slice(None) if rows is None else np.asarray(rows, dtype=int)
+        x, t, ref = self.x[r], self.t[r], self.reference()[r, 0]
+        m, l = self.load_mass[r], self.cable_length[r]
         return {
-            "time": t.copy(),
-            "state": x.copy(),
-            "reference": ref,
-            "tracking_error": x[:, :3] - ref,
-            "swing": x[:, 3:5].copy(),
-            "load_position": plant.load_position(x, l),
+            "time": t.copy(), "state": x.copy(), "reference": ref.copy(), "tracking_error": x[:, :3] - ref,
+            "swing": x[:, 3:5].copy(), "load_position": plant.load_position(x, l),
             "swing_energy": plant.swing_energy(x, m, l, self.params.gravity),
-            "disturbance": self.disturbance_now()[sel],
+            "disturbance": self.disturbance_value(self.t)[r],
         }
 
-    # ---------------------------------------------------------------- one control period
+    def scored_error(self, info: Mapping[str, np.ndarray]) -> np.ndarray:
+        """e = [p_Q - p_Qd, rho_x, rho_y] (m): the position error and the payload's horizontal offset rho = l q_xy."""
+        return np.concatenate([info["tracking_error"], info["load_position"][:, :2] - info["state"][:, :2]], axis=1)
 
-    def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """Apply physical commands U1 (N, 3) for one control period.
+    def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
+        """Saturate, integrate with U1 and d held (:func:`uavgym.kernels.slung_load.integrate`), check the
+        envelope; ``cable_tension``: h at the period's start (N)."""
+        from uavgym.kernels import slung_load as kernel
 
-        :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
-            truncated (N,), and the truth after the step plus ``applied_input`` (the saturated U1 held over
-            the step), ``commanded_input``, ``saturated`` and ``cable_tension`` (h at the step's start, N).
-        """
-        command = np.asarray(command, dtype=float)
-        if command.shape != (self.num_envs, 3):
-            raise ValueError(f"command must have shape {(self.num_envs, 3)}, got {command.shape}")
-        applied, sat_mask = saturate_about(command, self.center, self.half)
-        w = self.disturbance_now()
-        p = self.params
-        M, m, l = p.quad_mass, self.load_mass, self.cable_length
-        tension = plant.cable_tension(self.x, applied, w, M, m, l)
+        applied, saturated = saturate_about(command, self.input_center, self.input_half)
+        w = self.disturbance_value(t0)
+        p, m, l = self.params, self.load_mass, self.cable_length
+        tension = plant.cable_tension(self.x, applied, w, p.quad_mass, m, l)
+        x_new = np.empty_like(self.x)
         with np.errstate(all="ignore"):
-            if self.use_kernel:
-                from uavgym.kernels import slung_load as kernel
-
-                x_new = np.empty_like(self.x)
-                kernel.integrate(self.x, np.ascontiguousarray(applied), np.ascontiguousarray(w), M, m, l, p.gravity,
-                                 self.dt, self.substeps, x_new)
-            else:
-                def f(x: np.ndarray, tau: float) -> np.ndarray:
-                    return plant.derivatives(x, applied, w, M, m, l, p.gravity)
-
-                x_new = integrate_zoh(f, self.x, self.dt, self.substeps)
-        self.step_count = self.step_count + 1
-        self.t = self.step_count * self.dt
-        self.x = x_new
-        self.last_input = applied
-        self.first = np.zeros(self.num_envs, dtype=bool)
-
+            self.run_kernel(kernel.integrate, (self.x, np.ascontiguousarray(applied), np.ascontiguousarray(w), m, l, x_new),
+                            (p.quad_mass, p.gravity, self.dt, self.substeps))
         finite = np.isfinite(x_new).all(axis=1)
-        info = self.truth()
-        err = info["tracking_error"]
-        size, err_size = np.abs(x_new), np.abs(err)
+        size, err_size = np.abs(x_new), np.abs(x_new[:, :3] - self.reference()[:, 0])
         if not finite.all():  # nan compares False: count it as out of range
             size, err_size = np.nan_to_num(size, nan=np.inf), np.nan_to_num(err_size, nan=np.inf)
         hemisphere = (size[:, 3:5] >= 0.5 * np.pi).any(axis=1)
         fast = (size[:, 8:10] > plant.MAX_SWING_RATE).any(axis=1)
         far = err_size.max(axis=1) > plant.MAX_POSITION_ERROR
         code = np.where(finite, np.where(hemisphere, 2, np.where(fast, 3, np.where(far, 4, 0))), 1)
-        truncated = self.step_count >= self.scenario.num_steps
-
-        rw = self.reward_weights
-        offset = info["load_position"][:, :2] - x_new[:, :2]  # rho_x, rho_y = l q_xy
-        e = np.concatenate([err, offset], axis=1)
-        effort = np.mean(((applied - self.trim) / self.half) ** 2, axis=1)
-        reward = rw(e, effort, sat_mask, code)
-        info.update(applied_input=applied, commanded_input=command.copy(), saturated=sat_mask, cable_tension=tension)
-        return reward, code, truncated, info
+        return Period(x_new, applied, saturated, code, extra={"cable_tension": tension})
 
 
 class SlungLoadEnv(BatchEnv):
@@ -317,17 +241,13 @@ class SlungLoadEnv(BatchEnv):
     else raises a ValueError naming it, before the env changes).
     """
 
-    termination_reasons = TERMINATION_REASONS
+    batch_type = SlungLoadBatch
     headline_metric = "steady_rms_m"
     """The :meth:`episode_metrics` key the learned-vs-model-based comparison is about: steady-state position RMS (paper 004's tracking comparison)."""
-    default_reward = DEFAULT_REWARD
 
     def __init__(self, scenario: str | SlungLoadScenario = "paper", reward: TrackingReward | None = None,
                  render_mode: str | None = None) -> None:
-        self._check_render_mode(render_mode)
-        self.scenario = get_scenario(scenario)
-        self.params = self.scenario.plant
-        self._use_batch(SlungLoadBatch(self.scenario, 1, self._reward(reward)))
+        super().__init__(get_scenario(scenario), reward, render_mode)
 
     def _scene(self, truth: Mapping[str, Any], last_input: np.ndarray) -> Scene:
         """The quadrotor at its position, tilted along the force U1 it applied last (the model has no

@@ -101,8 +101,6 @@ def step(
     the tracking error, the disturbance after the step and the float32 observation (N, 26).
     """
     n = x.shape[0]
-    effect = (dist, has_dist, step, step_time, has_step)
-    terms = (amp, freq, phase, power, decay_amplitude, decay_time)
     h = period / substeps
     half_h = 0.5 * h
     sixth = h / 6.0
@@ -128,14 +126,17 @@ def step(
         for j in range(12):
             xs[j] = x[i, j]
         if has_dist or has_step:
-            disturbance(*effect, i, t0[i] + 0.0, *terms, w0)
+            disturbance(dist, has_dist, step, step_time, has_step, i, t0[i] + 0.0, amp, freq, phase, power,
+                        decay_amplitude, decay_time, w0)
         for k in range(substeps):
             tau = k * h
             if (has_dist or has_step) and k > 0 and tau != (k - 1) * h + h:
-                disturbance(*effect, i, t0[i] + tau, *terms, w0)
+                disturbance(dist, has_dist, step, step_time, has_step, i, t0[i] + tau, amp, freq, phase, power,
+                            decay_amplitude, decay_time, w0)
             derivatives(xs, u1, u2, u3, u4, w0, m, ix, iy, iz, gravity, k1)
             if has_dist or has_step:
-                disturbance(*effect, i, t0[i] + (tau + 0.5 * h), *terms, w1)
+                disturbance(dist, has_dist, step, step_time, has_step, i, t0[i] + (tau + 0.5 * h), amp, freq, phase, power,
+                            decay_amplitude, decay_time, w1)
             for j in range(12):
                 xk[j] = xs[j] + half_h * k1[j]
             derivatives(xk, u1, u2, u3, u4, w1, m, ix, iy, iz, gravity, k2)
@@ -143,7 +144,8 @@ def step(
                 xk[j] = xs[j] + half_h * k2[j]
             derivatives(xk, u1, u2, u3, u4, w1, m, ix, iy, iz, gravity, k3)
             if has_dist or has_step:
-                disturbance(*effect, i, t0[i] + (tau + h), *terms, w0)
+                disturbance(dist, has_dist, step, step_time, has_step, i, t0[i] + (tau + h), amp, freq, phase, power,
+                            decay_amplitude, decay_time, w0)
             for j in range(12):
                 xk[j] = xs[j] + h * k3[j]
             derivatives(xk, u1, u2, u3, u4, w0, m, ix, iy, iz, gravity, k4)
@@ -167,7 +169,8 @@ def step(
         error[i, 3] = wrap_angle(xs[5] - ref_out[i, 0, 3])
         if has_dist or has_step:
             if ti != t0[i] + ((substeps - 1) * h + h):  # else w0 holds d(t) already (the last stage's time)
-                disturbance(*effect, i, ti, *terms, w0)
+                disturbance(dist, has_dist, step, step_time, has_step, i, ti, amp, freq, phase, power,
+                            decay_amplitude, decay_time, w0)
             for c in range(6):
                 d_now[i, c] = w0[c]
         else:

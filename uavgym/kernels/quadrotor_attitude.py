@@ -41,23 +41,38 @@ def derivatives(phi, theta, p, q, r, tx, ty, tz, jx, jy, jz):
 
 
 @njit
+def sinusoid(dist, i, t):
+    """d_i(t) = A_i sin(w_i t + phi_i) of copy ``i`` (``dist[i]`` rows: amplitude, angular frequency, phase)."""
+    return (
+        dist[i, 0, 0] * math.sin(dist[i, 1, 0] * t + dist[i, 2, 0]),
+        dist[i, 0, 1] * math.sin(dist[i, 1, 1] * t + dist[i, 2, 1]),
+        dist[i, 0, 2] * math.sin(dist[i, 1, 2] * t + dist[i, 2, 2]),
+    )
+
+
+@njit
+def steps(step, step_time, i, t):
+    """The step heights ``step[i]`` from ``step_time`` on (the rule of
+    :class:`~uavgym.effects.disturbances.StepDisturbanceState`: ``t >= t_i - 1e-12``)."""
+    return (
+        step[i, 0] if t >= step_time[0] - 1e-12 else 0.0,
+        step[i, 1] if t >= step_time[1] - 1e-12 else 0.0,
+        step[i, 2] if t >= step_time[2] - 1e-12 else 0.0,
+    )
+
+
+@njit
 def disturbance(dist, has_dist, step, step_time, has_step, i, t):
-    """d(t) of copy ``i``: the sinusoids of ``dist[i]`` (rows amplitude, angular frequency, phase per channel)
-    when ``has_dist``, plus the step heights ``step[i]`` from ``step_time`` on when ``has_step`` (the
-    :class:`~uavgym.effects.disturbances.StepDisturbanceState` rule ``t >= t_i - 1e-12``)."""
-    dx = dy = dz = 0.0
+    """d(t) of copy ``i``: the sinusoids when ``has_dist`` plus the step when ``has_step`` (zero without)."""
     if has_dist:
-        dx = dist[i, 0, 0] * math.sin(dist[i, 1, 0] * t + dist[i, 2, 0])
-        dy = dist[i, 0, 1] * math.sin(dist[i, 1, 1] * t + dist[i, 2, 1])
-        dz = dist[i, 0, 2] * math.sin(dist[i, 1, 2] * t + dist[i, 2, 2])
-    if has_step:
-        sx = step[i, 0] if t >= step_time[0] - 1e-12 else 0.0
-        sy = step[i, 1] if t >= step_time[1] - 1e-12 else 0.0
-        sz = step[i, 2] if t >= step_time[2] - 1e-12 else 0.0
-        if has_dist:
+        dx, dy, dz = sinusoid(dist, i, t)
+        if has_step:
+            sx, sy, sz = steps(step, step_time, i, t)
             return dx + sx, dy + sy, dz + sz
-        return sx, sy, sz
-    return dx, dy, dz
+        return dx, dy, dz
+    if has_step:
+        return steps(step, step_time, i, t)
+    return 0.0, 0.0, 0.0
 
 
 @njit

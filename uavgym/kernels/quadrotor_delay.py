@@ -1,11 +1,10 @@
-"""Kernel of the delay env's quadrotor plant: RK4 over one control period with the input held.
+"""The delay env's quadrotor plant over one control period with the input held, written once (compiled with
+numba, or run as Python): what :meth:`uavgym.envs.quadrotor_delay.DelayBatch._integrate` runs.
 
-Numpy twin (the specification; ``tests/test_kernels_other_plants.py`` compares the two to 1e-12):
-:func:`integrate_quadrotor` is :func:`uavgym.integrators.integrate_zoh` over
-:func:`uavgym.plants.quadrotor_delay.quadrotor_derivatives` (the rotational model (32) and the altitude
-model (33)), with the delayed input and the disturbance held over the period, as
-:meth:`uavgym.envs.quadrotor_delay.DelayBatch._integrate` calls it. It repeats the twin's arithmetic in the
-same order, one copy at a time. Importing this module imports numba.
+:func:`integrate_quadrotor` is RK4 (:func:`uavgym.integrators.integrate_zoh`) over the rotational model (32)
+and the altitude model (33) of :mod:`uavgym.plants.quadrotor_delay` (the documented model, numpy, batch-first),
+with the delayed input and the disturbance held over the period, one copy at a time;
+``tests/test_kernels_other_plants.py`` checks the two against each other to 1e-12.
 
 The gyroscopic term enters as ``jr`` = J_r Omega, with Omega the signed rotor spin about body +z (body axes
 x forward, y left, z up; rotors 1 and 3 spin about +z, 2 and 4 about -z), computed by
@@ -37,7 +36,7 @@ def derivatives(x, u, w, ix, iy, iz, mass, jr, out):
 
 
 @njit
-def integrate_quadrotor(x, u, w, inertia, mass, jr, period, substeps, out):
+def integrate_quadrotor(x, u, w, inertia, mass, jr, out, period, substeps):
     """Advance every copy over one control period: ``substeps`` RK4 steps with ``u`` and ``w`` held.
 
     :param x: states (N, 8) at the start of the period

@@ -23,6 +23,32 @@ def bounded(q, rational):
 
 
 @njit
+def copy_reward(error, scales, i, effort, saturated, code, coarse_factor, rational, w_effort, w_saturation, penalty):
+    """The reward of copy ``i`` for its mean squared normalised input ``effort``."""
+    if code[i] > 0:
+        return -penalty
+    k, m = error.shape[1], saturated.shape[1]
+    per_axis = scales.shape[0] > 1
+    q = 0.0
+    for j in range(k):
+        e = error[i, j] / (scales[j] if per_axis else scales[0])
+        q = q + e * e
+    q = q / k
+    if not math.isfinite(q):
+        q = np.inf
+    cost = 0.5 * (bounded(q, rational) + bounded(q / (coarse_factor * coarse_factor), rational))
+    u = effort
+    if math.isnan(u):
+        u = 1.0
+    u = min(max(u, 0.0), 1.0)
+    n_sat = 0
+    for j in range(m):
+        n_sat += saturated[i, j]
+    cost = (cost + w_effort * u) + w_saturation * (n_sat / m)
+    return 1.0 - cost / ((1.0 + w_effort) + w_saturation)
+
+
+@njit
 def tracking_reward(error, scales, effort, saturated, code, coarse_factor, rational, w_effort, w_saturation,
                     penalty, out):
     """The reward of one control period per copy, written into ``out`` (N,).
@@ -31,28 +57,21 @@ def tracking_reward(error, scales, effort, saturated, code, coarse_factor, ratio
     :param effort: mean squared normalised applied input (N,), clipped to [0, 1] (NaN counts as 1)
     :param saturated: (N, m) bool; ``code`` (N,) termination codes
     """
-    n, k = error.shape
-    m = saturated.shape[1]
-    per_axis = scales.shape[0] > 1
-    norm = (1.0 + w_effort) + w_saturation
-    for i in range(n):
-        if code[i] > 0:
-            out[i] = -penalty
-            continue
-        q = 0.0
-        for j in range(k):
-            e = error[i, j] / (scales[j] if per_axis else scales[0])
-            q = q + e * e
-        q = q / k
-        if not math.isfinite(q):
-            q = np.inf
-        cost = 0.5 * (bounded(q, rational) + bounded(q / (coarse_factor * coarse_factor), rational))
-        u = effort[i]
-        if math.isnan(u):
-            u = 1.0
-        u = min(max(u, 0.0), 1.0)
-        n_sat = 0
+    for i in range(error.shape[0]):
+        out[i] = copy_reward(error, scales, i, effort[i], saturated, code, coarse_factor, rational, w_effort,
+                             w_saturation, penalty)
+
+
+@njit
+def tracking_reward_of_inputs(error, scales, applied, trim, half, saturated, code, coarse_factor, rational, w_effort,
+                              w_saturation, penalty, out):
+    """:func:`tracking_reward` with the effort of the applied inputs (N, m): E = mean_j (((u_j - trim_j) /
+    half_j)^2), summed left to right as numpy sums a short row."""
+    m = applied.shape[1]
+    for i in range(error.shape[0]):
+        total = 0.0
         for j in range(m):
-            n_sat += saturated[i, j]
-        cost = (cost + w_effort * u) + w_saturation * (n_sat / m)
-        out[i] = 1.0 - cost / norm
+            v = (applied[i, j] - trim[j]) / half[j]
+            total = total + v * v
+        out[i] = copy_reward(error, scales, i, total / m, saturated, code, coarse_factor, rational, w_effort,
+                             w_saturation, penalty)

@@ -1,10 +1,9 @@
-"""Kernel of the slung-load plant: RK4 over one control period with the force and the disturbance held.
+"""The slung-load plant over one control period with the force and the disturbance held, written once
+(compiled with numba, or run as Python): what :meth:`uavgym.envs.slung_load.SlungLoadBatch.period` runs.
 
-Numpy twin (the specification; ``tests/test_slung_load.py`` compares the two to 1e-12):
-:func:`integrate` is :func:`uavgym.integrators.integrate_zoh` over
-:func:`uavgym.plants.slung_load.derivatives`, as :meth:`uavgym.envs.slung_load.SlungLoadBatch.step` calls
-it. It repeats the twin's arithmetic in the same order, one copy at a time. Importing this module imports
-numba.
+:func:`integrate` is RK4 (:func:`uavgym.integrators.integrate_zoh`) over the model of
+:mod:`uavgym.plants.slung_load` (the documented model, numpy, batch-first), one copy at a time;
+``tests/test_slung_load.py`` checks the two against each other to 1e-12.
 """
 
 from __future__ import annotations
@@ -35,7 +34,7 @@ def derivatives(x, fx, fy, fz, M, m, l, g, out):
 
 
 @njit
-def integrate(x, u, w, quad_mass, load_mass, cable_length, gravity, period, substeps, out):
+def integrate(x, u, w, load_mass, cable_length, out, quad_mass, gravity, period, substeps):
     """Advance every copy over one control period: ``substeps`` RK4 steps with ``u`` and ``w`` held.
 
     :param x: states (N, 10) at the start of the period
