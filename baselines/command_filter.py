@@ -85,8 +85,16 @@ class FirstOrderCommandFilter:
         self.alpha[rows] = command[rows]
 
     def step(self, dt: float, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Output ``alpha`` and its rate ``alpha_dot`` now, then advance the state by ``dt``."""
-        alpha = self.alpha.copy()
-        alpha_dot = (command - alpha) / self.time_constant
-        self.alpha = command + (alpha - command) * np.exp(-dt / self.time_constant)
+        """Output ``alpha`` and its rate ``alpha_dot`` now, then advance the state by ``dt``
+        (:func:`first_order_step`)."""
+        alpha, alpha_dot, self.alpha = first_order_step(self.alpha.copy(), command, self.time_constant,
+                                                        np.exp(-dt / self.time_constant))
         return alpha, alpha_dot
+
+
+def first_order_step(alpha, command, time_constant, decay):
+    """One period of :class:`FirstOrderCommandFilter`: (alpha, alpha_dot, alpha at the next period) with
+    alpha_dot = (alpha_d - alpha) / epsilon_alpha and alpha_{k+1} = alpha_d + (alpha_k - alpha_d) decay,
+    decay = e^{-dt/epsilon_alpha}. Elementwise (floats or equal-shaped arrays): the filter's one source, run
+    by numpy on batches and compiled per copy by :mod:`baselines.kernels_fixed_wing`."""
+    return alpha, (command - alpha) / time_constant, command + (alpha - command) * decay

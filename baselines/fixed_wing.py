@@ -24,6 +24,7 @@ import numpy as np
 from baselines.command_filter import FirstOrderCommandFilter
 from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.effects.saturation import saturate
+from uavgym.kernels import python_of
 from uavgym.plants.fixed_wing_model import FixedWingModel, g1
 
 
@@ -51,35 +52,11 @@ class _Base:
         self._restarts.request(mask)
 
 
-class RBFNetwork:
-    """Per-channel Gaussian RBF network on (chi1_hat_i, chi2_hat_i) (our choice, docs/MODELS.md): a 5 x 5
-    grid of centres over [-0.5, 0.5] rad x [-1, 1] rad/s, phi_k = exp(-||z - c_k||^2 / b^2), b = 1, and the
-    sigma-modified adaptation psi_hat_dot = Gamma (phi e - sigma psi_hat) (Gamma = the paper's K1 = 5, our
-    mapping; sigma = 0.01, ours), forward Euler at the control period.
-
-    :param gain: Gamma
-    :param leakage: sigma
-    :param shape: (N, 3) copies x channels
-    """
-
-    def __init__(self, gain: float, leakage: float, shape: tuple[int, int]) -> None:
-        a, r = np.meshgrid(np.linspace(-0.5, 0.5, 5), np.linspace(-1.0, 1.0, 5), indexing="ij")
-        self.centres = np.stack([a.ravel(), r.ravel()], axis=1)  # (25, 2)
-        self.width = 1.0
-        self.gain, self.leakage = gain, leakage
-        self.weights = np.zeros(shape + (25,))
-
-    def basis(self, z1: np.ndarray, z2: np.ndarray) -> np.ndarray:
-        """phi (N, 3, 25) at (z1, z2) (N, 3) each."""
-        d = (z1[..., None] - self.centres[:, 0]) ** 2 + (z2[..., None] - self.centres[:, 1]) ** 2
-        return np.exp(-d / self.width**2)
-
-    def output(self, phi: np.ndarray) -> np.ndarray:
-        """psi_hat^T phi (N, 3)."""
-        return np.sum(self.weights * phi, axis=-1)
-
-    def adapt(self, dt: float, phi: np.ndarray, error: np.ndarray) -> None:
-        self.weights = self.weights + dt * self.gain * (phi * error[..., None] - self.leakage * self.weights)
+def rbf_centres() -> np.ndarray:
+    """The centres (25, 2) of the expert's per-channel Gaussian RBF networks on (chi1_hat_i, chi2_hat_i) (our
+    choice, docs/MODELS.md): a 5 x 5 grid over [-0.5, 0.5] rad x [-1, 1] rad/s."""
+    a, r = np.meshgrid(np.linspace(-0.5, 0.5, 5), np.linspace(-1.0, 1.0, 5), indexing="ij")
+    return np.stack([a.ravel(), r.ravel()], axis=1)
 
 
 class ObserverBackstepping(_Base):
@@ -97,6 +74,9 @@ class ObserverBackstepping(_Base):
           chi1_hat_dot = rho chi1_hat + f1(chi1_hat) + psi1^T phi + d1_hat + g1(chi1_hat) chi2_hat + C1 e_o1
           chi2_hat_dot = rho chi2_hat + f2(chi1_hat, chi2_hat) + psi2^T phi + d2_hat + g2 sat(tau) + C2 e_o2
 
+      with per channel phi_k = exp(-||(chi1_hat_i, chi2_hat_i) - c_k||^2 / b^2) over :func:`rbf_centres`,
+      b = 1, and the sigma-modified adaptation psi_hat_dot = Gamma (phi e_o - sigma psi_hat) (e_o1 for psi1,
+      e_o2 for psi2; Gamma = the paper's K1 = 5, our mapping; sigma = 0.01, ours);
     - fault observer (the paper's kappa = A1 = 10, our mapping):
       s_hat_dot = kappa gate (y1 - s_hat - chi1_hat) - s_hat / epsilon_s, gate = 1 inside the output limits
       and 0 on a clipped channel, with a slow leakage (our choice, epsilon_s = 10 s: the printed
@@ -121,7 +101,10 @@ class ObserverBackstepping(_Base):
     with F2 = rho chi2_hat + f2 + psi2^T phi + d2_hat. The paper's numbers: rho = 0.001, C1 = 0.2, C2 = 0.5,
     tau1 = 0.5, tau2 = 0.3, ke1 = 10, ke2 = 2, A1 = 10, B1 = 2, K1 = 5; ours: eps_alpha = 0.02 s, eps = 0.1,
     gamma_d = 1, sigma_d = 0.1, RBF sigma = 0.01. Everything is discretised by forward Euler at the control
-    period, the observers propagated with the input actually applied (``Measurement.last_input``).
+    period (the command filter exactly, :class:`~baselines.command_filter.FirstOrderCommandFilter`), the
+    observers propagated with the input actually applied (``Measurement.last_input``). The arithmetic is
+    written once, in :func:`baselines.kernels_fixed_wing.observer_backstepping_act` (compiled, or its Python
+    source with ``use_kernel = False`` or kernels off).
 
     :param spec: the env's control spec (``model`` a :class:`FixedWingModel`)
     :param num_envs: copies
@@ -134,141 +117,78 @@ class ObserverBackstepping(_Base):
     KAPPA, IOTA, GAMMA = 10.0, 2.0, 5.0
     TAU1, TAU2, KE1, KE2 = 0.5, 0.3, 10.0, 2.0
     EPS_ALPHA, EPS, FAULT_LEAK = 0.02, 0.1, 10.0
-    DELTA_GAIN, DELTA_LEAK, RBF_LEAK = 1.0, 0.1, 0.01
+    DELTA_GAIN, DELTA_LEAK, RBF_LEAK, RBF_WIDTH = 1.0, 0.1, 0.01, 1.0
 
     def __init__(self, spec: ControlSpec, num_envs: int = 1, fault_gain: float = KAPPA, auxiliary: bool = True) -> None:
+        from baselines import kernels_fixed_wing as k
+        from uavgym.plants.fixed_wing import aero_constants
+        from uavgym.plants.fixed_wing_model import inertia_constants
+
         super().__init__(spec, num_envs)
         self.auxiliary = bool(auxiliary)
         if not (np.isfinite(fault_gain) and fault_gain >= 0):
             raise ValueError(f"fault_gain must be >= 0 (1/s), got {fault_gain!r}")
         self.kappa = float(fault_gain)
-        shape = (num_envs, 3)
         lim = self.model.output_limit
-        self.out_limit = None if lim is None else np.asarray(lim, dtype=float)
-        self.chi1 = np.zeros(shape)
-        self.chi2 = np.zeros(shape)
-        self.s = np.zeros(shape)
-        self.eta1 = np.zeros(shape)
-        self.eta2 = np.zeros(shape)
-        self.d1 = np.zeros(shape)
-        self.d2 = np.zeros(shape)
-        self.xi1 = np.zeros(shape)
-        self.xi2 = np.zeros(shape)
-        self.delta = np.zeros(shape)
-        self.tau = np.zeros(shape)
-        self.nn1_out = np.zeros(shape)
-        self.nn2_out = np.zeros(shape)
-        self.nn1 = RBFNetwork(self.GAMMA, self.RBF_LEAK, shape)
-        self.nn2 = RBFNetwork(self.GAMMA, self.RBF_LEAK, shape)
-        self.filter = FirstOrderCommandFilter(self.EPS_ALPHA, shape)
-        self._y1 = np.zeros(shape)
-        self._y2 = np.zeros(shape)
-        self._gate = np.ones(shape)
+        self.out_limit = np.full(3, np.nan) if lim is None else np.asarray(lim, dtype=float)
+        self.centres = rbf_centres()
+        self.state = np.zeros((num_envs, k.NUM_STATE, 3))
+        """Per copy, the rows :data:`baselines.kernels_fixed_wing.CHI1` ... ``GATE``: observers, auxiliary
+        system, robust gain, last command, RBF outputs, command filter and the last measurement."""
+        self._chi1, self._fault, self._d1, self._d2, self._nn1, self._nn2 = (
+            self.state[:, row] for row in (k.CHI1, k.FAULT, k.D1, k.D2, k.NN1, k.NN2))
+        self.weights = np.zeros((num_envs, 2, 3, len(self.centres)))
+        """psi1_hat, psi2_hat (N, 2, 3, 25): per copy, network, channel and centre."""
+        self.use_kernel = True
+        """Run the kernel compiled (True) or as its Python source (False): the same arithmetic."""
+        md = self.model
+        params = np.empty(k.NUM_PARAMS)
+        names = ("RHO", "C1", "C2", "IOTA", "GAMMA", "TAU1", "TAU2", "KE1", "KE2", "EPS_ALPHA", "EPS", "FAULT_LEAK",
+                 "DELTA_GAIN", "DELTA_LEAK", "RBF_LEAK", "RBF_WIDTH")
+        params[[getattr(k, n) for n in names]] = [getattr(self, n) for n in names]
+        params[[k.KAPPA, k.AIRSPEED, k.DENSITY, k.THRUST, k.DT]] = self.kappa, md.airspeed, md.density, md.thrust, self.dt
+        params[k.DECAY] = np.exp(-self.dt / self.EPS_ALPHA)
+        self._kernel_args = (params, aero_constants(md.params), inertia_constants(md.params),
+                             np.ascontiguousarray(self.g2), np.ascontiguousarray(self.g2_inv), self.out_limit,
+                             lim is not None, self.centres, self.auxiliary)
 
     @property
     def attitude_estimate(self) -> np.ndarray:
         """chi1_hat (N, 3) (rad) at the last measurement."""
-        return self.chi1
+        return self._chi1.copy()
 
     @property
     def fault_estimate(self) -> np.ndarray:
         """s_hat (N, 3) (rad) at the last measurement."""
-        return self.s
+        return self._fault.copy()
 
     @property
     def disturbance_estimate(self) -> np.ndarray:
         """The lumped d2 estimate d2_hat + psi2^T phi (N, 3) (rad/s^2) at the last measurement: what the
         observer adds to the nominal f2 + g2 tau (the RBFNN and the disturbance observer share the job)."""
-        return self.d2 + self.nn2_out
+        return self._d2 + self._nn2
 
     @property
     def d1_estimate(self) -> np.ndarray:
         """The lumped d1 estimate d1_hat + psi1^T phi (N, 3) (rad/s) at the last measurement."""
-        return self.d1 + self.nn1_out
-
-    def _gate_of(self, y1: np.ndarray) -> np.ndarray:
-        if self.out_limit is None:
-            return np.ones_like(y1)
-        return (np.abs(y1) < self.out_limit * (1.0 - 1e-9)).astype(float)
-
-    def _innovation(self, y1: np.ndarray, gate: np.ndarray) -> np.ndarray:
-        """e_o1: the attitude innovation, one-sided on clipped channels (class docstring)."""
-        r = y1 - self.s - self.chi1
-        side = np.sign(y1)
-        return gate * r + (1.0 - gate) * np.maximum(side * r, 0.0) * side
-
-    def _propagate(self, u: np.ndarray, rows: np.ndarray) -> None:
-        """Advance every observer and the auxiliary system over the last period (copies ``rows``, bool)."""
-        dt, mdl = self.dt, self.model
-        y1, y2, gate = self._y1, self._y2, self._gate
-        c1, c2 = self.chi1, self.chi2
-        eo1, eo2 = self._innovation(y1, gate), y2 - c2
-        x1 = c1 + eo1
-        phi = self.nn1.basis(c1, c2)
-        nn1, nn2 = self.nn1.output(phi), self.nn2.output(phi)
-        G1 = g1(c1)
-        chi1_dot = self.RHO * c1 + mdl.f1(c1) + nn1 + self.d1 + _mv(G1, c2) + self.C1 * eo1
-        chi2_dot = self.RHO * c2 + mdl.f2(c1, c2) + nn2 + self.d2 + _mv(self.g2, u) + self.C2 * eo2
-        s_dot = self.kappa * gate * (y1 - self.s - c1) - self.s / self.FAULT_LEAK
-        model1 = self.RHO * x1 + mdl.f1(x1) + nn1 + _mv(g1(x1), y2)
-        model2 = self.RHO * y2 + mdl.f2(x1, y2) + nn2 + _mv(self.g2, u)
-        eta1_dot = -self.IOTA * self.eta1 - self.IOTA * (self.IOTA * x1 + model1)
-        eta2_dot = -self.IOTA * self.eta2 - self.IOTA * (self.IOTA * y2 + model2)
-        xi1_dot = -self.TAU1 * self.xi1 + _mv(G1, self.xi2)
-        xi2_dot = -self.TAU2 * self.xi2 + _mv(self.g2, u - self.tau)
-        r = rows[:, None]
-        self.chi1 = np.where(r, c1 + dt * chi1_dot, c1)
-        self.chi2 = np.where(r, c2 + dt * chi2_dot, c2)
-        self.s = np.where(r, self.s + dt * s_dot, self.s)
-        self.eta1 = np.where(r, self.eta1 + dt * eta1_dot, self.eta1)
-        self.eta2 = np.where(r, self.eta2 + dt * eta2_dot, self.eta2)
-        if self.auxiliary:
-            self.xi1 = np.where(r, self.xi1 + dt * xi1_dot, self.xi1)
-            self.xi2 = np.where(r, self.xi2 + dt * xi2_dot, self.xi2)
-        w1, w2 = self.nn1.weights.copy(), self.nn2.weights.copy()
-        self.nn1.adapt(dt, phi, eo1)
-        self.nn2.adapt(dt, phi, eo2)
-        self.nn1.weights = np.where(r[..., None], self.nn1.weights, w1)
-        self.nn2.weights = np.where(r[..., None], self.nn2.weights, w2)
+        return self._d1 + self._nn1
 
     def act(self, m: Measurement) -> np.ndarray:
-        start = self._restarts.take(m.first)
-        u_last = np.asarray(m.last_input, dtype=float)
-        self._propagate(u_last, ~start)
-        y1, y2 = m.y[:, :3], m.y[:, 3:6]
-        gate = self._gate_of(y1)
-        rows = np.nonzero(start)[0]
-        if rows.size:
-            self.chi1[rows], self.chi2[rows] = y1[rows], y2[rows]
-            self.s[rows] = 0.0
-            self.eta1[rows] = -self.IOTA * y1[rows]  # d1_hat = 0
-            self.eta2[rows] = -self.IOTA * y2[rows]  # d2_hat = 0
-            self.xi1[rows] = self.xi2[rows] = self.delta[rows] = 0.0
-            self.nn1.weights[rows] = self.nn2.weights[rows] = 0.0
-        self._y1, self._y2, self._gate = y1.copy(), y2.copy(), gate
-        mdl = self.model
-        c1, c2 = self.chi1, self.chi2
-        eo1, eo2 = self._innovation(y1, gate), y2 - c2
-        x1 = c1 + eo1
-        self.d1 = self.eta1 + self.IOTA * x1
-        self.d2 = self.eta2 + self.IOTA * y2
-        phi = self.nn1.basis(c1, c2)
-        self.nn1_out, self.nn2_out = self.nn1.output(phi), self.nn2.output(phi)
-        F1 = self.RHO * c1 + mdl.f1(c1) + self.nn1_out + self.d1
-        F2 = self.RHO * c2 + mdl.f2(c1, c2) + self.nn2_out + self.d2
-        ref = m.reference
-        G1 = g1(c1)
-        e1 = c1 - ref[:, 0] - self.xi1
-        alpha_d = np.linalg.solve(G1, (-F1 - self.KE1 * e1 + ref[:, 1] - self.TAU1 * self.xi1 - self.C1 * eo1)[..., None])[..., 0]
-        if rows.size:
-            self.filter.start(start, alpha_d)
-        alpha, alpha_dot = self.filter.step(self.dt, alpha_d)
-        e2 = c2 - alpha - self.xi2
-        robust = self.delta * np.tanh(e2 / self.EPS)
-        v = -F2 - self.KE2 * e2 - np.einsum("nji,nj->ni", G1, e1) + alpha_dot - self.TAU2 * self.xi2 - self.C2 * eo2 - robust
-        self.tau = _mv(self.g2_inv, v)
-        self.delta = self.delta + self.dt * self.DELTA_GAIN * (e2 * np.tanh(e2 / self.EPS) - self.DELTA_LEAK * self.delta)
-        return self.tau.copy()
+        """The moment command (N, 3), N m, for the measurement ``m``
+        (:func:`baselines.kernels_fixed_wing.observer_backstepping_act`)."""
+        from baselines.kernels_fixed_wing import observer_backstepping_act
+
+        n = self.num_envs
+        if m.y.shape != (n, 6) or m.reference.shape != (n, 3, 3) or m.last_input.shape != (n, 3) or m.first.shape != (n,):
+            raise ValueError(f"{type(self).__name__} was built for {n} copies of the fixed-wing plant; got a measurement "
+                             f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
+        kernel = observer_backstepping_act if self.use_kernel else python_of(observer_backstepping_act)
+        tau = np.empty((n, 3))
+        kernel(np.ascontiguousarray(m.y, dtype=float), np.ascontiguousarray(m.reference, dtype=float),
+               np.ascontiguousarray(m.last_input, dtype=float), np.asarray(m.first, dtype=bool),
+               self._restarts.pending, *self._kernel_args, self.state, self.weights,
+               np.empty((3, len(self.centres))), tau)
+        return tau
 
 
 class SlowFaultObserverBackstepping(ObserverBackstepping):

@@ -13,12 +13,13 @@ import numpy as np
 import pytest
 
 import uavgym  # noqa: F401
+from uavgym.control import Measurement
 from baselines import quadrotor_attitude as qa
 from baselines.command_filter import signed_power
 from baselines.quadrotor_attitude import FiniteTimeBackstepping, LiteratureBackstepping, PrintedLawBackstepping
 from uavgym import kernels
 from uavgym.plants.quadrotor_attitude import euler_rate_matrix, euler_rate_matrix_inverse, gyroscopic_torque, mat_vec
-from uavgym.rollout import rollout
+from uavgym.rollout import rollout, rollout_batch
 from uavgym.scenarios.quadrotor_attitude import SCENARIOS
 
 pytestmark = pytest.mark.skipif(not kernels.enabled(), reason="numba kernels are off (UAVGYM_NUMBA=0 or no numba)")
@@ -183,3 +184,251 @@ def test_zero_measurement_edge_cases_match_numpy():
             u = compiled.act(m)
             np.testing.assert_allclose(u, u_ref, rtol=0, atol=TOL, equal_nan=True, err_msg=f"{cls.__name__} {k}")
             y = y + 0.01
+
+
+# ---------------------------------------------------------------- paper 001: ObserverBackstepping
+
+from baselines import kernels_fixed_wing as kfw  # noqa: E402
+from baselines.fixed_wing import ObserverBackstepping, SlowFaultObserverBackstepping, rbf_centres  # noqa: E402
+from uavgym.plants.fixed_wing_model import g1  # noqa: E402
+from uavgym.scenarios.fixed_wing import SCENARIOS as FW_SCENARIOS  # noqa: E402
+
+FW_ID = "uavgym/FixedWingAttitude-v0"
+FW_ROWS = {"chi1": kfw.CHI1, "chi2": kfw.CHI2, "s": kfw.FAULT, "eta1": kfw.ETA1, "eta2": kfw.ETA2, "d1": kfw.D1,
+           "d2": kfw.D2, "xi1": kfw.XI1, "xi2": kfw.XI2, "delta": kfw.DELTA, "tau": kfw.TAU, "nn1_out": kfw.NN1,
+           "nn2_out": kfw.NN2, "alpha": kfw.ALPHA, "y1": kfw.Y1, "y2": kfw.Y2, "gate": kfw.GATE}
+
+
+class NumpyObserverBackstepping(ObserverBackstepping):
+    """The equations of the ObserverBackstepping docstring in numpy, on whole batches, with their own state:
+    ``np.linalg.solve`` for g1^-1, ``einsum`` products, the RBF networks as (N, 3, 25) arrays."""
+
+    def __init__(self, spec, num_envs=1, **kwargs):
+        super().__init__(spec, num_envs, **kwargs)
+        shape = (num_envs, 3)
+        self.v = {name: np.zeros(shape) for name in FW_ROWS}
+        self.v["gate"] = np.ones(shape)
+        self.w1, self.w2 = np.zeros(shape + (25,)), np.zeros(shape + (25,))
+
+    def _basis(self, z1, z2):
+        c = rbf_centres()
+        return np.exp(-((z1[..., None] - c[:, 0]) ** 2 + (z2[..., None] - c[:, 1]) ** 2) / self.RBF_WIDTH**2)
+
+    def _innovation(self, y1, gate):
+        r = y1 - self.v["s"] - self.v["chi1"]
+        side = np.sign(y1)
+        return gate * r + (1.0 - gate) * np.maximum(side * r, 0.0) * side
+
+    def _propagate(self, u, rows):
+        v, dt, mdl = self.v, self.dt, self.model
+        mv = lambda A, x: np.einsum("nij,nj->ni", A, x) if A.ndim == 3 else np.einsum("ij,nj->ni", A, x)  # noqa: E731
+        y1, y2, gate, c1, c2 = v["y1"], v["y2"], v["gate"], v["chi1"], v["chi2"]
+        eo1, eo2 = self._innovation(y1, gate), y2 - c2
+        x1 = c1 + eo1
+        phi = self._basis(c1, c2)
+        nn1, nn2 = np.sum(self.w1 * phi, -1), np.sum(self.w2 * phi, -1)
+        G1 = g1(c1)
+        new = dict(
+            chi1=c1 + dt * (self.RHO * c1 + mdl.f1(c1) + nn1 + v["d1"] + mv(G1, c2) + self.C1 * eo1),
+            chi2=c2 + dt * (self.RHO * c2 + mdl.f2(c1, c2) + nn2 + v["d2"] + mv(self.g2, u) + self.C2 * eo2),
+            s=v["s"] + dt * (self.kappa * gate * (y1 - v["s"] - c1) - v["s"] / self.FAULT_LEAK),
+        )
+        model1 = self.RHO * x1 + mdl.f1(x1) + nn1 + mv(g1(x1), y2)
+        model2 = self.RHO * y2 + mdl.f2(x1, y2) + nn2 + mv(self.g2, u)
+        new["eta1"] = v["eta1"] + dt * (-self.IOTA * v["eta1"] - self.IOTA * (self.IOTA * x1 + model1))
+        new["eta2"] = v["eta2"] + dt * (-self.IOTA * v["eta2"] - self.IOTA * (self.IOTA * y2 + model2))
+        if self.auxiliary:
+            new["xi1"] = v["xi1"] + dt * (-self.TAU1 * v["xi1"] + mv(G1, v["xi2"]))
+            new["xi2"] = v["xi2"] + dt * (-self.TAU2 * v["xi2"] + mv(self.g2, u - v["tau"]))
+        r = rows[:, None]
+        for name, value in new.items():
+            v[name] = np.where(r, value, v[name])
+        step = dt * self.GAMMA
+        self.w1 = np.where(r[..., None], self.w1 + step * (phi * eo1[..., None] - self.RBF_LEAK * self.w1), self.w1)
+        self.w2 = np.where(r[..., None], self.w2 + step * (phi * eo2[..., None] - self.RBF_LEAK * self.w2), self.w2)
+
+    def act(self, m):
+        v = self.v
+        start = self._restarts.take(m.first)
+        self._propagate(np.asarray(m.last_input, dtype=float), ~start)
+        y1, y2 = m.y[:, :3], m.y[:, 3:6]
+        gate = (np.abs(y1) < self.out_limit * (1.0 - 1e-9)).astype(float) if self.model.output_limit else np.ones_like(y1)
+        rows = np.nonzero(start)[0]
+        v["chi1"][rows], v["chi2"][rows] = y1[rows], y2[rows]
+        v["eta1"][rows], v["eta2"][rows] = -self.IOTA * y1[rows], -self.IOTA * y2[rows]
+        for name in ("s", "xi1", "xi2", "delta"):
+            v[name][rows] = 0.0
+        self.w1[rows] = self.w2[rows] = 0.0
+        v["y1"], v["y2"], v["gate"] = y1.copy(), y2.copy(), gate
+        mdl, c1, c2, ref = self.model, v["chi1"], v["chi2"], m.reference
+        eo1, eo2 = self._innovation(y1, gate), y2 - c2
+        v["d1"] = v["eta1"] + self.IOTA * (c1 + eo1)
+        v["d2"] = v["eta2"] + self.IOTA * y2
+        phi = self._basis(c1, c2)
+        v["nn1_out"], v["nn2_out"] = np.sum(self.w1 * phi, -1), np.sum(self.w2 * phi, -1)
+        F1 = self.RHO * c1 + mdl.f1(c1) + v["nn1_out"] + v["d1"]
+        F2 = self.RHO * c2 + mdl.f2(c1, c2) + v["nn2_out"] + v["d2"]
+        G1 = g1(c1)
+        e1 = c1 - ref[:, 0] - v["xi1"]
+        rhs = -F1 - self.KE1 * e1 + ref[:, 1] - self.TAU1 * v["xi1"] - self.C1 * eo1
+        alpha_d = np.linalg.solve(G1, rhs[..., None])[..., 0]
+        v["alpha"][rows] = alpha_d[rows]
+        alpha = v["alpha"]
+        alpha_dot = (alpha_d - alpha) / self.EPS_ALPHA
+        v["alpha"] = alpha_d + (alpha - alpha_d) * np.exp(-self.dt / self.EPS_ALPHA)
+        e2 = c2 - alpha - v["xi2"]
+        u = (-F2 - self.KE2 * e2 - np.einsum("nji,nj->ni", G1, e1) + alpha_dot - self.TAU2 * v["xi2"]
+             - self.C2 * eo2 - v["delta"] * np.tanh(e2 / self.EPS))
+        v["tau"] = np.einsum("ij,nj->ni", self.g2_inv, u)
+        v["delta"] = v["delta"] + self.dt * self.DELTA_GAIN * (e2 * np.tanh(e2 / self.EPS) - self.DELTA_LEAK * v["delta"])
+        return v["tau"].copy()
+
+    @property
+    def attitude_estimate(self):
+        return self.v["chi1"]
+
+    @property
+    def fault_estimate(self):
+        return self.v["s"]
+
+    @property
+    def disturbance_estimate(self):
+        return self.v["d2"] + self.v["nn2_out"]
+
+    @property
+    def d1_estimate(self):
+        return self.v["d1"] + self.v["nn1_out"]
+
+
+FW_VARIANTS = {
+    "expert": {},
+    "slow-fault": {"fault_gain": SlowFaultObserverBackstepping(gym.make(FW_ID).unwrapped.control_spec).kappa},
+    "no-auxiliary": {"auxiliary": False},
+}
+
+
+FW_RECORD = ["attitude_estimate", "fault_estimate", "d1_estimate", "disturbance_estimate"]
+
+
+def fw_rollout(env, controller):
+    """One episode from seed 7 with the estimates ``uavgym reproduce 001`` records."""
+    return rollout_batch(env, [controller], [[7]], record=[FW_RECORD])[0][0]
+
+
+def assert_same_fw_state(compiled, reference, what):
+    for name, row in FW_ROWS.items():
+        assert_close(compiled.state[:, row], reference.v[name], f"{what}: {name}")
+    assert_close(compiled.weights[:, 0], reference.w1, f"{what}: psi1")
+    assert_close(compiled.weights[:, 1], reference.w2, f"{what}: psi2")
+    assert_close(compiled._restarts.pending, reference._restarts.pending, f"{what}: fresh")
+
+
+@pytest.mark.parametrize("variant", sorted(FW_VARIANTS))
+@pytest.mark.parametrize("scenario", sorted(FW_SCENARIOS))
+def test_fixed_wing_each_act_matches_numpy_along_an_episode(variant, scenario):
+    """Every act of a whole episode of the numpy expert on every scenario: the compiled expert, started from the
+    numpy expert's state before each act, gives its input and its new state to 1e-12."""
+    kwargs = FW_VARIANTS[variant]
+    env = gym.make(FW_ID, scenario=scenario)
+    env.reset(seed=7)
+    spec = env.unwrapped.control_spec
+    compiled, reference = ObserverBackstepping(spec, 1, **kwargs), NumpyObserverBackstepping(spec, 1, **kwargs)
+    for k in range(env.unwrapped.scenario.num_steps):
+        for name, row in FW_ROWS.items():
+            compiled.state[:, row] = reference.v[name]
+        compiled.weights[:, 0], compiled.weights[:, 1] = reference.w1, reference.w2
+        m = env.unwrapped.measurement
+        u_ref = reference.act(m)
+        assert_close(compiled.act(m), u_ref, f"{variant} on {scenario}, step {k}: input")
+        assert_same_fw_state(compiled, reference, f"{variant} on {scenario}, step {k}")
+        _, _, terminated, _, _ = env.step(np.clip(spec.normalize(u_ref[0]), -1, 1).astype(np.float32))
+        assert not terminated
+
+
+@pytest.mark.parametrize("variant", sorted(FW_VARIANTS))
+@pytest.mark.parametrize("scenario", sorted(FW_SCENARIOS))
+def test_fixed_wing_rollout_matches_numpy(variant, scenario):
+    """Full closed-loop rollouts on every scenario: the compiled expert flies the numpy expert's trajectory with
+    its estimates (the records ``uavgym reproduce 001`` reads). Relative to 1e-7, not 1e-12: with kappa = 1 in
+    severe turbulence the auxiliary system integrates a 300 N m command against the saturated moment and
+    amplifies the last-bit differences of single acts (above) to 2e-9 over the episode (measured)."""
+    kwargs = FW_VARIANTS[variant]
+    out = []
+    for cls in (ObserverBackstepping, NumpyObserverBackstepping):
+        env = gym.make(FW_ID, scenario=scenario)
+        out.append(fw_rollout(env, cls(env.unwrapped.control_spec, 1, **kwargs)))
+    compiled, reference = out
+    assert compiled["steps"] == reference["steps"] > 100 and compiled["termination"] == reference["termination"]
+    for key, value in reference.items():
+        if isinstance(value, np.ndarray) and value.dtype.kind == "f":
+            np.testing.assert_allclose(compiled[key], value, rtol=1e-7, atol=TOL, err_msg=f"{variant} on {scenario}: {key}")
+
+
+def test_fixed_wing_python_source_of_the_kernel_is_what_runs_without_numba():
+    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
+    out = []
+    for use_kernel in (True, False):
+        env = gym.make(FW_ID, scenario="paper")
+        controller = ObserverBackstepping(env.unwrapped.control_spec, 1)
+        controller.use_kernel = use_kernel
+        out.append(fw_rollout(env, controller))
+    assert out[0]["steps"] == out[1]["steps"] > 100
+    for key in ("applied_input", "attitude_estimate", "fault_estimate", "d1_estimate", "estimate"):
+        assert_close(out[0][key], out[1][key], key)
+
+
+@pytest.mark.parametrize("variant", sorted(FW_VARIANTS))
+@pytest.mark.parametrize("scenario", ["paper", "randomized"])
+def test_fixed_wing_batch_with_resets_matches_numpy(variant, scenario):
+    """N copies on a vector env with short episodes: autoresets (``first``), ``reset(mask)`` of some copies
+    (twice in a row), a ``reset()`` of all; inputs and every internal state agree at every step."""
+    n, steps = 5, 120
+    envs = gym.make_vec(FW_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario,
+                        max_episode_steps=37)
+    spec = envs.unwrapped.control_spec
+    compiled = ObserverBackstepping(spec, n, **FW_VARIANTS[variant])
+    reference = NumpyObserverBackstepping(spec, n, **FW_VARIANTS[variant])
+    rng = np.random.default_rng(1)
+    envs.reset(seed=11)
+    firsts = 0
+    for k in range(steps):
+        if k in (15, 16, 50):
+            mask = rng.uniform(size=n) < 0.5
+            mask[k % n] = True
+            compiled.reset(mask=mask)
+            reference.reset(mask=mask)
+        if k == 80:
+            compiled.reset()
+            reference.reset()
+        m = envs.unwrapped.measurement
+        firsts += int(np.count_nonzero(m.first))
+        u_ref = reference.act(m)
+        u = compiled.act(m)
+        assert_close(u, u_ref, f"{variant} on {scenario}, step {k}: input")
+        assert_same_fw_state(compiled, reference, f"{variant} on {scenario}, step {k}")
+        a = np.clip(spec.normalize(u_ref) + rng.normal(0.0, 0.3, u_ref.shape), -1, 1).astype(np.float32)
+        envs.step(a)
+    assert firsts > n
+
+
+def test_fixed_wing_clipped_and_non_finite_readings_match_numpy():
+    """Readings at the output limit (the one-sided innovation and the closed fault gate), exact zeros and a
+    NaN reading, over 30 acts."""
+    spec = gym.make(FW_ID).unwrapped.control_spec
+    n = 4
+    compiled, reference = ObserverBackstepping(spec, n), NumpyObserverBackstepping(spec, n)
+    limit = np.asarray(spec.model.output_limit)
+    y = np.zeros((n, 6))
+    y[1, :3] = limit * [1.0, -1.0, 0.5]
+    y[2, 3:] = [0.2, -0.1, 0.05]
+    y[3, 0] = np.nan
+    ref = np.zeros((n, 3, 3))
+    ref[:, 0] = 0.05
+    for k in range(30):
+        m = Measurement(t=np.full(n, 0.01 * k), y=y, reference=ref, last_input=np.full((n, 3), 0.1),
+                        first=np.array([k == 0, False, k == 10, False]))
+        with np.errstate(all="ignore"):
+            u_ref = reference.act(m)
+            u = compiled.act(m)
+        np.testing.assert_allclose(u, u_ref, rtol=0, atol=TOL, equal_nan=True, err_msg=f"act {k}")
+        y = y + [0.001, -0.002, 0.0, 0.01, 0.0, -0.01]
