@@ -59,6 +59,7 @@ import numpy as np
 
 from baselines.observers import CompensationFunctionObserver, ExtendedStateObserver
 from uavgym.control import ControlSpec, Measurement, Restarts
+from uavgym.kernels import python_of
 from uavgym.plants import slung_load as plant
 from uavgym.validation import require_positive
 
@@ -93,22 +94,11 @@ def _check_model(spec: ControlSpec, name: str) -> plant.SlungLoadParams:
     return spec.model
 
 
-def model_rate(y: np.ndarray, u: np.ndarray, p: plant.SlungLoadParams) -> np.ndarray:
-    """R^-1 (F - C n' - G) (N, 5) of the nominal model at state y (N, 10) under the force u (N, 3)."""
-    return plant.derivatives(y, u, np.zeros_like(u), p.quad_mass, p.load_mass, p.cable_length, p.gravity)[:, 5:]
-
-
-def swing_offset(y: np.ndarray, cable_length: float) -> tuple[np.ndarray, np.ndarray]:
-    """(rho, rho') = (l (q + e3), l J_s [alpha', beta']) (N, 3) each: the payload's offset from hanging
-    straight down and its rate."""
-    q = plant.cable_direction(y[:, 3], y[:, 4])
-    J = plant.swing_jacobian(y[:, 3], y[:, 4])
-    return cable_length * (q + E3), cable_length * np.einsum("nij,nj->ni", J, y[:, 8:10])
-
-
 class EnergyAntiSwing:
     """The law (49) (module docstring) with a disturbance observer; the rivals are this class with other
-    settings.
+    settings. Its arithmetic, observer included, is written once, in
+    :func:`baselines.kernels_slung_load.energy_anti_swing_act` (compiled, or its Python source with
+    ``use_kernel = False`` or kernels off); the observer objects hold the observer's gains and state.
 
     :param spec: the env's control spec (``model`` a :class:`SlungLoadParams`)
     :param num_envs: copies
@@ -168,47 +158,51 @@ class EnergyAntiSwing:
         self.energy = np.zeros(num_envs)
         self._previous = np.zeros((num_envs, 10))
         self._restarts = Restarts(num_envs)
+        self.use_kernel = True
+        """Run :func:`baselines.kernels_slung_load.energy_anti_swing_act` compiled (True) or as its Python source
+        (False): the same arithmetic."""
+        self._kernel_args = self._build_kernel_args()
+
+    def _build_kernel_args(self) -> tuple:
+        """(params, kind, zero_start, gains, the observer's six state arrays) for the kernel."""
+        from baselines import kernels_slung_load as k
+
+        p, obs, n = self.model, self.observer, self.num_envs
+        params = np.empty(k.NUM_PARAMS)
+        params[[k.QUAD_MASS, k.LOAD_MASS, k.CABLE, k.GRAVITY]] = p.quad_mass, p.load_mass, p.cable_length, p.gravity
+        params[[k.R, k.RV, k.KP, k.KD, k.KS, k.KSV]] = self.r, self.rv, self.kp, self.kd, self.ks, self.ksv
+        params[[k.SQ, k.SL, k.EPSILON, k.DT]] = *self.energy_weights, EPSILON, self.dt
+        gains = np.zeros((3, 5))
+        if self.observer_kind == "cfo":
+            params[[k.ETA1, k.ETA2]] = obs.eta1, obs.eta2
+            gains[0], gains[1] = obs.n1, obs.n2
+            state = (obs.z1_hat, obs.z2_hat, obs.z0, obs.estimate, obs._e1, obs._e2)
+        elif self.observer_kind == "eso":
+            params[[k.ETA1, k.ETA2]] = np.nan
+            gains[:] = np.stack([np.broadcast_to(g, (5,)) for g in (obs.ns1, obs.ns2, obs.ns3)])
+            state = (obs.z1_hat, obs.z2_hat, np.zeros((n, 5)), obs.estimate, obs._e1, np.zeros((n, 5)))
+        else:
+            params[[k.ETA1, k.ETA2]] = np.nan
+            state = tuple(np.zeros((n, 5)) for _ in range(6))
+        return (params, k.OBSERVERS[self.observer_kind], self.observer_start == "zero", gains) + state
 
     def reset(self, seed: int | None = None, mask: np.ndarray | None = None) -> None:
         """Restart all copies (or those where ``mask`` is True) at their next measurement."""
         self._restarts.request(mask)
 
-    def _estimate(self, m: Measurement, start: np.ndarray) -> np.ndarray:
-        """d_hat (N, 3) at this measurement: propagate the observer, start the new copies, observe."""
-        y, p = m.y, self.model
-        z1, z2 = y[:, :5], y[:, 5:]
-        running = ~start
-        obs = self.observer
-        if running.any():
-            prev = self._previous
-            if self.observer_kind == "eso":
-                prev = np.concatenate([prev[:, :5], obs.z2_hat], axis=1)  # the ESO's model uses z2_hat
-            obs.propagate(self.dt, model_rate(prev, m.last_input, p), running)
-        if start.any():
-            zero = self.observer_start == "zero"
-            obs.start(start, np.zeros_like(z1) if zero else z1, np.zeros_like(z2) if zero else z2)
-        z3 = obs.observe(z1, z2) if self.observer_kind == "cfo" else obs.observe(z1)
-        R, _, _ = plant.lagrange_form(y, p)
-        return np.einsum("nij,nj->ni", R[:, :3], z3)
-
     def act(self, m: Measurement) -> np.ndarray:
-        """U1 (N, 3) for the measurement (before saturation)."""
-        start = self._restarts.take(m.first)
-        p = self.model
-        y, ref = m.y, m.reference
-        if self.observer is not None:
-            self.disturbance_estimate = self._estimate(m, start)
-        self._previous = y.copy()
-        e1 = y[:, :3] - ref[:, 0]
-        ev = y[:, 5:8] - ref[:, 1]
-        rho, rho_dot = swing_offset(y, p.cable_length)
-        sq, sl = self.energy_weights
-        vl_err = ev + rho_dot  # (45): V_L - V_Ld with V_Ld = V_Qd
-        potential = p.load_mass * p.gravity * p.cable_length * (1.0 - np.cos(y[:, 3]) * np.cos(y[:, 4]))
-        self.energy = (sq * 0.5 * p.quad_mass * np.sum(ev**2, axis=1)
-                       + sl * (0.5 * p.load_mass * np.sum(vl_err**2, axis=1) + potential))
-        u = (p.weight * E3 + p.total_mass * ref[:, 2] - self.disturbance_estimate
-             - self.kp * sig(e1, self.r) - self.kd * sig(ev, self.rv) + self.ks * rho + self.ksv * rho_dot)
+        """U1 (N, 3) for the measurement (before saturation) (:func:`baselines.kernels_slung_load.energy_anti_swing_act`)."""
+        from baselines.kernels_slung_load import energy_anti_swing_act
+
+        n = self.num_envs
+        if m.y.shape != (n, 10) or m.reference.shape != (n, 3, 3) or m.last_input.shape != (n, 3) or m.first.shape != (n,):
+            raise ValueError(f"{type(self).__name__} was built for {n} copies of the slung-load plant; got a measurement "
+                             f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
+        kernel = energy_anti_swing_act if self.use_kernel else python_of(energy_anti_swing_act)
+        u = np.empty((n, 3))
+        kernel(np.ascontiguousarray(m.y, dtype=float), np.ascontiguousarray(m.reference, dtype=float),
+               np.ascontiguousarray(m.last_input, dtype=float), np.asarray(m.first, dtype=bool),
+               self._restarts.pending, *self._kernel_args, self._previous, self.disturbance_estimate, self.energy, u)
         return u
 
 

@@ -432,3 +432,127 @@ def test_fixed_wing_clipped_and_non_finite_readings_match_numpy():
             u = compiled.act(m)
         np.testing.assert_allclose(u, u_ref, rtol=0, atol=TOL, equal_nan=True, err_msg=f"act {k}")
         y = y + [0.001, -0.002, 0.0, 0.01, 0.0, -0.01]
+
+
+# ---------------------------------------------------------------- paper 004: the energy anti-swing family
+
+from baselines import slung_load as sl  # noqa: E402
+from uavgym.plants import slung_load as sl_plant  # noqa: E402
+from uavgym.scenarios.slung_load import SCENARIOS as SL_SCENARIOS  # noqa: E402
+
+SL_ID = "uavgym/SlungLoad-v0"
+SL_CONTROLLERS = {
+    "paper": (sl.CFOAntiSwing, {}), "G3-zero": (sl.CFOAntiSwing, {"group": "G3", "observer_start": "zero"}),
+    "eso": (sl.ESOAntiSwing, {}), "eso-zero": (sl.ESOAntiSwing, {"observer_start": "zero"}), "nf": (sl.NFAntiSwing, {}),
+    "wa": (sl.WAAntiSwing, {}), "wdo": (sl.WDOAntiSwing, {}), "homogeneous": (sl.CFOAntiSwing, {"velocity_power": 2 * 0.9 / 1.9}),
+}
+
+
+def numpy_energy_act(c, m):
+    """One ``act`` of an EnergyAntiSwing ``c`` in numpy: the observer classes' propagate / start / observe with
+    the nominal model's rate from uavgym.plants.slung_load.derivatives (d = 0), d_hat = R(n)[:3] z3_hat from
+    lagrange_form, the energy function and the law (49) of the baselines.slung_load docstring."""
+    start = c._restarts.take(m.first)
+    p, y, ref = c.model, m.y, m.reference
+    if c.observer is not None:
+        z1, z2 = y[:, :5], y[:, 5:]
+        obs = c.observer
+        if (~start).any():
+            prev = c._previous
+            if c.observer_kind == "eso":
+                prev = np.concatenate([prev[:, :5], obs.z2_hat], axis=1)
+            rate = sl_plant.derivatives(prev, m.last_input, np.zeros_like(m.last_input), p.quad_mass, p.load_mass,
+                                        p.cable_length, p.gravity)[:, 5:]
+            obs.propagate(c.dt, rate, ~start)
+        if start.any():
+            zero = c.observer_start == "zero"
+            obs.start(start, np.zeros_like(z1) if zero else z1, np.zeros_like(z2) if zero else z2)
+        z3 = obs.observe(z1, z2) if c.observer_kind == "cfo" else obs.observe(z1)
+        R, _, _ = sl_plant.lagrange_form(y, p)
+        c.disturbance_estimate = np.einsum("nij,nj->ni", R[:, :3], z3)
+    c._previous = y.copy()
+    e1, ev = y[:, :3] - ref[:, 0], y[:, 5:8] - ref[:, 1]
+    rho = p.cable_length * (sl_plant.cable_direction(y[:, 3], y[:, 4]) + sl.E3)
+    rho_dot = p.cable_length * np.einsum("nij,nj->ni", sl_plant.swing_jacobian(y[:, 3], y[:, 4]), y[:, 8:10])
+    sq, s_l = c.energy_weights
+    potential = p.load_mass * p.gravity * p.cable_length * (1.0 - np.cos(y[:, 3]) * np.cos(y[:, 4]))
+    c.energy = (sq * 0.5 * p.quad_mass * np.sum(ev**2, axis=1)
+                + s_l * (0.5 * p.load_mass * np.sum((ev + rho_dot) ** 2, axis=1) + potential))
+    return (p.weight * sl.E3 + p.total_mass * ref[:, 2] - c.disturbance_estimate
+            - c.kp * sl.sig(e1, c.r) - c.kd * sl.sig(ev, c.rv) + c.ks * rho + c.ksv * rho_dot)
+
+
+def sl_pair(name, spec, n):
+    cls, kwargs = SL_CONTROLLERS[name]
+    return cls(spec, n, **kwargs), type(f"Numpy{cls.__name__}", (cls,), {"act": numpy_energy_act})(spec, n, **kwargs)
+
+
+def sl_state(c):
+    out = dict(d_hat=c.disturbance_estimate, energy=c.energy, previous=c._previous, fresh=c._restarts.pending)
+    if c.observer is not None:
+        out.update(z1_hat=c.observer.z1_hat, z2_hat=c.observer.z2_hat, estimate=c.observer.estimate, e1=c.observer._e1)
+    if c.observer_kind == "cfo":
+        out.update(z0=c.observer.z0, e2=c.observer._e2)
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(SL_CONTROLLERS))
+@pytest.mark.parametrize("scenario", sorted(SL_SCENARIOS))
+def test_slung_load_rollout_matches_numpy(name, scenario):
+    """Full closed-loop rollouts on every scenario: the compiled law and observer fly the numpy trajectory,
+    with the estimate and the energy ``uavgym reproduce 004`` records."""
+    out = []
+    for c in sl_pair(name, gym.make(SL_ID).unwrapped.control_spec, 1):
+        env = gym.make(SL_ID, scenario=scenario)
+        out.append(rollout_batch(env, [c], [[7]], record=[["disturbance_estimate", "energy"]])[0][0])
+    compiled, reference = out
+    assert compiled["steps"] == reference["steps"] > 100 and compiled["termination"] == reference["termination"]
+    for key, value in reference.items():
+        if isinstance(value, np.ndarray) and value.dtype.kind == "f":
+            assert_close(compiled[key], value, f"{name} on {scenario}: {key}")
+
+
+@pytest.mark.parametrize("name", sorted(SL_CONTROLLERS))
+def test_slung_load_batch_with_resets_matches_numpy(name):
+    """N copies with short episodes, autoresets, ``reset(mask)`` twice in a row and a ``reset()`` of all: the
+    inputs and every internal state agree at every step."""
+    n = 5
+    envs = gym.make_vec(SL_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario="randomized",
+                        max_episode_steps=37)
+    spec = envs.unwrapped.control_spec
+    compiled, reference = sl_pair(name, spec, n)
+    rng = np.random.default_rng(1)
+    envs.reset(seed=11)
+    firsts = 0
+    for k in range(120):
+        if k in (15, 16, 50):
+            mask = rng.uniform(size=n) < 0.5
+            mask[k % n] = True
+            compiled.reset(mask=mask)
+            reference.reset(mask=mask)
+        if k == 80:
+            compiled.reset()
+            reference.reset()
+        m = envs.unwrapped.measurement
+        firsts += int(np.count_nonzero(m.first))
+        u_ref = reference.act(m)
+        assert_close(compiled.act(m), u_ref, f"{name}, step {k}: input")
+        sc, sr = sl_state(compiled), sl_state(reference)
+        for key in sr:
+            assert_close(sc[key], sr[key], f"{name}, step {k}: {key}")
+        a = np.clip(spec.normalize(u_ref) + rng.normal(0.0, 0.3, u_ref.shape), -1, 1).astype(np.float32)
+        envs.step(a)
+    assert firsts > n
+
+
+def test_slung_load_python_source_of_the_kernel_is_what_runs_without_numba():
+    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
+    out = []
+    for use_kernel in (True, False):
+        env = gym.make(SL_ID, scenario="paper")
+        controller = sl.CFOAntiSwing(env.unwrapped.control_spec, 1)
+        controller.use_kernel = use_kernel
+        out.append(rollout_batch(env, [controller], [[7]], record=[["disturbance_estimate", "energy"]])[0][0])
+    assert out[0]["steps"] == out[1]["steps"] > 100
+    for key in ("applied_input", "estimate", "energy"):
+        assert_close(out[0][key], out[1][key], key)
