@@ -29,6 +29,7 @@ import numpy as np
 from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.effects.delay import DelayLine, delay_steps
 from uavgym.effects.saturation import saturate
+from uavgym.kernels import python_of
 from uavgym.scenarios.quadrotor_delay import DelayModel
 from uavgym.validation import require_positive
 
@@ -141,14 +142,6 @@ class _AxisController:
     def _blocks(self, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
         return m.y[:, self.pos_idx], m.y[:, self.rate_idx]
 
-    def _linear_of(self, u: np.ndarray) -> np.ndarray:
-        """The linear input v of each axis that a physical input u gave (using the stored tilt)."""
-        v = u - self.trim
-        if self.thrust is not None:
-            c = self.thrust
-            v[:, c] = u[:, c] * self.tilt - self.trim[c]
-        return v
-
     def _physical(self, v: np.ndarray, m: Measurement) -> np.ndarray:
         """u from the linear inputs v (N, m): trim added; thrust divided by cos(phi) cos(theta)."""
         u = v + self.trim
@@ -185,7 +178,9 @@ class PredictorUDE(_AxisController):
     The histories r(t - h) and u_w(t - h) are :class:`uavgym.effects.delay.DelayLine` s over d = d1 + d2;
     before the start the reference history is the measured position (the plant at rest) and u_w is 0. The
     predictor's input history is the linear input actually applied (from ``Measurement.last_input``), and 0
-    (trim) before the start.
+    (trim) before the start. The arithmetic is written once, in
+    :func:`baselines.kernels_quadrotor_delay.predictor_ude_act` (compiled, or its Python source with
+    ``use_kernel = False`` or kernels off); the predictor, filter state and delay lines hold the state.
 
     :param spec: the env's control spec (``model`` a :class:`DelayModel`)
     :param num_envs: copies
@@ -224,6 +219,17 @@ class PredictorUDE(_AxisController):
         self.r_line = DelayLine(num_envs, m, self.d)
         self.uw_line = DelayLine(num_envs, m, self.d)
         self.prediction = np.zeros((num_envs, m, 2))
+        self.use_kernel = True
+        """Run :func:`baselines.kernels_quadrotor_delay.predictor_ude_act` compiled (True) or as its Python source
+        (False): the same arithmetic."""
+        from baselines.kernels_quadrotor_delay import NO_THRUST
+
+        self._kernel_args = (
+            self.pos_idx.astype(np.int64), self.rate_idx.astype(np.int64), self.b, self.trim,
+            NO_THRUST if self.thrust is None else int(self.thrust), MIN_TILT_COSINE, self.omega_c, self.Tf, self.a,
+            np.ascontiguousarray(self.F), np.ascontiguousarray(self.M, dtype=float), self.predictor.Phi,
+            self.predictor.Gamma, self.predictor.length,
+        )
 
     @property
     def disturbance_estimate(self) -> np.ndarray:
@@ -231,31 +237,21 @@ class PredictorUDE(_AxisController):
         return -self.u_w
 
     def act(self, m: Measurement) -> np.ndarray:
-        start = self._restarts.take(m.first)
-        pos, vel = self._blocks(m)
-        # predictor (Sec. III-C): record u_{k-1}, then predict d1 periods past "now"
-        self.predictor.push(self._linear_of(np.asarray(m.last_input, dtype=float)))
-        rows = np.nonzero(start)[0]
-        if rows.size:
-            self.predictor.restart(rows, 0.0)
-            self.chi[rows] = vel[rows] / self.b
-            self.r_line.reset(rows, pos[rows])
-            self.uw_line.reset(rows, 0.0)
-        xhat = self.predictor.predict(np.stack([pos, vel], axis=2))
-        self.prediction = xhat
-        r = m.reference[:, 0]
-        # UDE (13)-(15)
-        q = vel / self.b
-        delta_hat = (q - self.chi) / self.Tf
-        self.u_w = -delta_hat
-        r_old = self.r_line.push(r)
-        uw_old = self.uw_line.push(self.u_w)
-        wc = self.omega_c
-        p = (wc**2 * pos + 2.0 * wc * vel - wc**2 * r_old) / self.b - uw_old
-        self.chi = self.a * self.chi + (1.0 - self.a) * (q - self.Tf * p)
-        # control law (8)
-        v = -np.einsum("ci,nci->nc", self.F, xhat) + self.M * r + self.u_w
-        return self._physical(v, m)
+        """The physical input (N, m) for the measurement ``m`` (:func:`baselines.kernels_quadrotor_delay.predictor_ude_act`)."""
+        from baselines.kernels_quadrotor_delay import predictor_ude_act
+
+        n, ch = self.num_envs, self.m
+        if m.y.shape[0] != n or m.reference.shape != (n, 3, ch) or m.last_input.shape != (n, ch) or m.first.shape != (n,):
+            raise ValueError(f"{type(self).__name__} was built for {n} copies of {ch} channels; got a measurement "
+                             f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
+        kernel = predictor_ude_act if self.use_kernel else python_of(predictor_ude_act)
+        u = np.empty((n, ch))
+        pred, r_line, w_line = self.predictor, self.r_line, self.uw_line
+        kernel(np.ascontiguousarray(m.y, dtype=float), np.ascontiguousarray(m.reference, dtype=float),
+               np.ascontiguousarray(m.last_input, dtype=float), np.asarray(m.first, dtype=bool),
+               self._restarts.pending, *self._kernel_args, pred.history, self.chi, self.u_w, self.tilt,
+               self.prediction, r_line.buffer, r_line.head, r_line.steps, w_line.buffer, w_line.head, w_line.steps, u)
+        return u
 
 
 class OriginalUDE(PredictorUDE):

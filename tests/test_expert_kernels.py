@@ -556,3 +556,110 @@ def test_slung_load_python_source_of_the_kernel_is_what_runs_without_numba():
     assert out[0]["steps"] == out[1]["steps"] > 100
     for key in ("applied_input", "estimate", "energy"):
         assert_close(out[0][key], out[1][key], key)
+
+
+# ---------------------------------------------------------------- paper 002: PredictorUDE
+
+from baselines import quadrotor_delay as qd  # noqa: E402
+from uavgym.scenarios.quadrotor_delay import SCENARIOS as QD_SCENARIOS  # noqa: E402
+
+QD_ID = "uavgym/QuadrotorDelay-v0"
+QD_CONTROLLERS = (qd.PredictorUDE, qd.OriginalUDE)
+
+
+def numpy_ude_act(c, m):
+    """One ``act`` of a PredictorUDE ``c`` in numpy, from the class docstring: the DiscretePredictor's push /
+    restart / predict, the UDE filter, the DelayLines of r and u_w, the law (8) and the physical input."""
+    start = c._restarts.take(m.first)
+    pos, vel = m.y[:, c.pos_idx], m.y[:, c.rate_idx]
+    linear = np.asarray(m.last_input, dtype=float) - c.trim
+    if c.thrust is not None:
+        linear[:, c.thrust] = m.last_input[:, c.thrust] * c.tilt - c.trim[c.thrust]
+    c.predictor.push(linear)
+    rows = np.nonzero(start)[0]
+    if rows.size:
+        c.predictor.restart(rows, 0.0)
+        c.chi[rows] = vel[rows] / c.b
+        c.r_line.reset(rows, pos[rows])
+        c.uw_line.reset(rows, 0.0)
+    c.prediction = c.predictor.predict(np.stack([pos, vel], axis=2))
+    r = m.reference[:, 0]
+    q = vel / c.b
+    c.u_w = -((q - c.chi) / c.Tf)
+    r_old, uw_old = c.r_line.push(r), c.uw_line.push(c.u_w)
+    wc = c.omega_c
+    p = (wc**2 * pos + 2.0 * wc * vel - wc**2 * r_old) / c.b - uw_old
+    c.chi = c.a * c.chi + (1.0 - c.a) * (q - c.Tf * p)
+    v = -np.einsum("ci,nci->nc", c.F, c.prediction) + c.M * r + c.u_w
+    return c._physical(v, m)
+
+
+def qd_pair(cls, spec, n):
+    return cls(spec, n), type(f"Numpy{cls.__name__}", (cls,), {"act": numpy_ude_act})(spec, n)
+
+
+def qd_state(c):
+    return dict(history=c.predictor.history, chi=c.chi, u_w=c.u_w, tilt=c.tilt, prediction=c.prediction,
+                r_buffer=c.r_line.buffer, r_head=c.r_line.head, w_buffer=c.uw_line.buffer, w_head=c.uw_line.head,
+                fresh=c._restarts.pending)
+
+
+@pytest.mark.parametrize("cls", QD_CONTROLLERS, ids=lambda c: c.__name__)
+@pytest.mark.parametrize("scenario", sorted(QD_SCENARIOS))
+def test_delay_rollout_matches_numpy(cls, scenario):
+    """Full closed-loop rollouts on every scenario: the compiled predictor + UDE flies the numpy trajectory."""
+    out = []
+    for c in qd_pair(cls, gym.make(QD_ID, scenario=scenario).unwrapped.control_spec, 1):
+        out.append(rollout(gym.make(QD_ID, scenario=scenario), c, seed=7))
+    compiled, reference = out
+    # the UDE without the predictor loses the vehicle on some scenarios (paper 002, Fig. 3), after ~1 s
+    assert compiled["steps"] == reference["steps"] > 50 and compiled["termination"] == reference["termination"]
+    for key, value in reference.items():
+        if isinstance(value, np.ndarray) and value.dtype.kind == "f":
+            assert_close(compiled[key], value, f"{cls.__name__} on {scenario}: {key}")
+
+
+@pytest.mark.parametrize("cls", QD_CONTROLLERS, ids=lambda c: c.__name__)
+@pytest.mark.parametrize("scenario", ["randomized", "siso"])
+def test_delay_batch_with_resets_matches_numpy(cls, scenario):
+    """N copies with short episodes, autoresets, ``reset(mask)`` twice in a row and a ``reset()`` of all: the
+    inputs and every internal state (histories, delay lines, filter) agree at every step."""
+    n = 5
+    envs = gym.make_vec(QD_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario,
+                        max_episode_steps=37)
+    spec = envs.unwrapped.control_spec
+    compiled, reference = qd_pair(cls, spec, n)
+    rng = np.random.default_rng(1)
+    envs.reset(seed=11)
+    firsts = 0
+    for k in range(120):
+        if k in (15, 16, 50):
+            mask = rng.uniform(size=n) < 0.5
+            mask[k % n] = True
+            compiled.reset(mask=mask)
+            reference.reset(mask=mask)
+        if k == 80:
+            compiled.reset()
+            reference.reset()
+        m = envs.unwrapped.measurement
+        firsts += int(np.count_nonzero(m.first))
+        u_ref = reference.act(m)
+        assert_close(compiled.act(m), u_ref, f"{cls.__name__}, step {k}: input")
+        sc, sr = qd_state(compiled), qd_state(reference)
+        for key in sr:
+            assert_close(sc[key], sr[key], f"{cls.__name__}, step {k}: {key}")
+        a = np.clip(spec.normalize(u_ref) + rng.normal(0.0, 0.3, u_ref.shape), -1, 1).astype(np.float32)
+        envs.step(a)
+    assert firsts > n
+
+
+def test_delay_python_source_of_the_kernel_is_what_runs_without_numba():
+    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
+    out = []
+    for use_kernel in (True, False):
+        env = gym.make(QD_ID, scenario="flight")
+        controller = qd.PredictorUDE(env.unwrapped.control_spec, 1)
+        controller.use_kernel = use_kernel
+        out.append(rollout(env, controller, seed=7))
+    assert out[0]["steps"] == out[1]["steps"] > 100
+    assert_close(out[0]["applied_input"], out[1]["applied_input"], "applied_input")
