@@ -245,12 +245,17 @@ class PlantBatch(KeptObservation, ABC):
             return
         kernels.for_row_chunks(lambda r: run(*(a[r] for a in per_copy), *shared), self.num_envs, self.threads)
 
-    def reference(self) -> np.ndarray:
-        """The reference of every copy now, (N, 3, k), evaluated once per step."""
+    def reference(self, rows: np.ndarray | None = None) -> np.ndarray:
+        """The reference of every copy now, (N, 3, k), evaluated once per step; of copies ``rows`` only if given
+        (then evaluated for those copies alone unless this step's is at hand)."""
+        if rows is not None:
+            rows = np.asarray(rows, dtype=int)
         if self._reference_key is not self.t:
+            if rows is not None:
+                return self.reference_rows(rows)
             self._reference_now = self.reference_rows(slice(None))
             self._reference_key = self.t
-        return self._reference_now
+        return self._reference_now if rows is None else self._reference_now[rows]
 
     def measurement(self) -> Measurement:
         """What the vehicles measure now: the outputs (plus the scenario's measurement noise, one sample per

@@ -145,7 +145,7 @@ class TrajectoryBatch(PlantBatch):
     def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
         r = slice(None) if rows is None else np.asarray(rows, dtype=int)
-        t, x, ref = self.t[r], self.x[r], self.reference()[r]
+        t, x, ref = self.t[r], self.x[r], self.reference(rows)
         return {
             "time": t.copy(), "position": x[:, 0:3].copy(), "attitude": x[:, 3:6].copy(), "velocity": x[:, 6:9].copy(),
             "euler_rate": x[:, 9:12].copy(), "reference": ref[:, 0].copy(), "tracking_error": self.tracking_error(x, ref),

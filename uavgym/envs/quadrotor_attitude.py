@@ -122,7 +122,7 @@ class AttitudeBatch(PlantBatch):
     def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
         r = slice(None) if rows is None else np.asarray(rows, dtype=int)
-        ref, x, t = self.reference()[r, 0], self.x[r], self.t[r]
+        ref, x, t = self.reference(rows)[:, 0], self.x[r], self.t[r]
         return {
             "time": t.copy(), "attitude": x[:, :3].copy(), "rate": x[:, 3:].copy(), "reference": ref.copy(),
             "tracking_error": x[:, :3] - ref, "disturbance": self.disturbance_value(t, rows),

@@ -129,7 +129,7 @@ class DelayBatch(PlantBatch):
     def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
         r = slice(None) if rows is None else np.asarray(rows, dtype=int)
-        ref, x = self.reference()[r, 0], self.x[r]
+        ref, x = self.reference(rows)[:, 0], self.x[r]
         out = x[:, self.position_index]
         return {
             "time": self.t[r].copy(), "state": x.copy(), "output": out, "reference": ref.copy(), "tracking_error": out - ref,

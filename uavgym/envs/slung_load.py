@@ -124,7 +124,7 @@ class SlungLoadBatch(PlantBatch):
     def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given)."""
         r = slice(None) if rows is None else np.asarray(rows, dtype=int)
-        x, t, ref = self.x[r], self.t[r], self.reference()[r, 0]
+        x, t, ref = self.x[r], self.t[r], self.reference(rows)[:, 0]
         m, l = self.load_mass[r], self.cable_length[r]
         return {
             "time": t.copy(), "state": x.copy(), "reference": ref.copy(), "tracking_error": x[:, :3] - ref,
