@@ -180,16 +180,6 @@ class BatchEnv(gym.Env):
             raise TypeError(f"reward must be a TrackingReward, got {type(reward).__name__}")
         return reward
 
-    @staticmethod
-    def _params(params: Any, params_type: type) -> Any:
-        """``params``, checked to be a ``params_type``, or ``params_type()`` when None (the 6-DOF env's, until
-        it is ported)."""
-        if params is None:
-            return params_type()
-        if not isinstance(params, params_type):
-            raise TypeError(f"params must be a {params_type.__name__}, got {type(params).__name__}")
-        return params
-
     def _use_batch(self, batch: PlantBatch) -> None:
         """Run on ``batch`` (one copy): the action space is ``[-1, 1]`` per input of its control spec, the
         observation space an unbounded float32 box of the spec's ``observation_size``."""
