@@ -434,54 +434,53 @@ def _interval(values: Sequence[float], confidence: float = 0.95) -> tuple[float,
 
 
 def report(trials: Sequence[Trial], out: Path, status: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Any]:
-    """Evaluate the finished trials and their experts on their held-out evaluation seeds, group the trials by
-    configuration, and write ``sweep.md``, ``sweep.csv`` and ``sweep.json`` into ``out``.
+    """Read the finished trials' evaluations, group the trials by configuration, and write ``sweep.md``,
+    ``sweep.csv``, ``sweep.json`` into ``out``.
 
-    Trials that share env, evaluation scenario, evaluation seeds and expert run in one
-    :func:`uavgym.evaluation.evaluate` batch with the expert as reference and the env's other model-based
-    controllers (``baselines.EXPERTS``) as rivals; the best rival is the one with the lowest mean headline
-    metric. A trial's value is the mean of the env's headline metric over the evaluation seeds, its changes
-    the relative differences from the expert's and the best rival's means on the same seeds; each
-    configuration gives the mean of these over its training seeds with a 95 % Student-t interval.
+    Each trial's run directory holds the comparison table its training wrote (``evaluation.json``, what
+    :func:`agents.cli.compare` computes, as ``uavgym train`` does): every model-based controller of the env
+    (``baselines.EXPERTS``) and the trained policy on the trial's held-out evaluation seeds, so the trials of
+    a configuration and their experts share those seeds and nothing is evaluated twice (nor in the driver:
+    the report of a large sweep costs no simulation). A trial's value is the mean of the env's headline
+    metric over the evaluation seeds; its changes are the relative differences from the mean of the expert
+    it corrects and of the best rival (the env's other model-based controller with the lowest mean) on the
+    same seeds; each configuration gives the mean of these over its training seeds with a 95 % Student-t
+    interval. An evaluation of other seeds or another scenario than the trial's configuration (a directory
+    copied from elsewhere) is a failed row.
 
     :param trials: the sweep's trials
     :param out: the sweep's output directory
     :param status: trial name -> the result of :func:`run_sweep` (failed trials keep their error)
     :return: the JSON document written to ``sweep.json``
     """
-    from agents.policy import controller_factory
     from baselines import EXPERTS
-    from uavgym.control import resolve
-    from uavgym.evaluation import evaluate
+    from uavgym.evaluation import scenario_of
 
     status = dict(status or {})
     rows: dict[str, dict[str, Any]] = {}
-    batches: dict[tuple, list[Trial]] = {}
     for trial in trials:
         c = trial.config
-        rows[trial.name] = {"label": trial.label, "seed": c.seed, "run_dir": trial.name}
-        if is_finished(out / trial.name):
-            reference = c.expert if c.residual else "paper"
-            batches.setdefault((c.env_id, c.eval_scenario, tuple(c.eval_seed_range), reference, c.expert_target if c.residual else None), []).append(trial)
-        else:
+        rows[trial.name] = row = {"label": trial.label, "seed": c.seed, "run_dir": trial.name}
+        if not is_finished(out / trial.name):
             error = status.get(trial.name, {}).get("error", "not run yet")
-            rows[trial.name].update(status="failed" if trial.name in status else "missing", error=error)
-    for (env_id, scenario, seeds, reference, target), members in batches.items():
-        rivals = {f"rival:{name}": resolve(t) for name, t in EXPERTS.get(env_id, {}).items() if name != reference}
-        controllers = {f"expert:{reference}": resolve(target or EXPERTS[env_id][reference]), **rivals}
-        controllers.update({t.name: controller_factory(out / t.name) for t in members})
-        result = evaluate(env_id, controllers, scenario=scenario, seeds=list(seeds), reference=f"expert:{reference}")
-        metric = result.headline_metric
-        mean = {name: float(np.mean(result.values[name][metric])) for name in controllers}
-        expert = mean[f"expert:{reference}"]
-        finite = [name for name in rivals if np.isfinite(mean[name])]
-        rival = min(finite, key=mean.__getitem__) if finite else None
-        for t in members:
-            rows[t.name].update(status="done", env_id=env_id, metric=metric, reference=reference,
-                                value=mean[t.name], expert=expert, change=_change(mean[t.name], expert),
-                                rival=rival.removeprefix("rival:") if rival else "",
-                                rival_value=mean[rival] if rival else float("nan"),
-                                change_rival=_change(mean[t.name], mean[rival]) if rival else float("nan"))
+            row.update(status="failed" if trial.name in status else "missing", error=error)
+            continue
+        evaluation = json.loads((out / trial.name / "evaluation.json").read_text())
+        reference = c.expert if c.residual else "paper"
+        if evaluation["seeds"] != list(c.eval_seed_range) or evaluation["scenario"] != scenario_of(c.env_id, c.eval_scenario).name:
+            row.update(status="failed", error=f"{trial.name}/evaluation.json is of seeds {evaluation['seeds'][:3]}... on "
+                                               f"{evaluation['scenario']!r}, not of this trial's configuration")
+            continue
+        metric = evaluation["headline_metric"]
+        mean = {name: float(np.mean([np.nan if v is None else v for v in m[metric]["values"]]))
+                for name, m in evaluation["metrics"].items()}
+        rivals = [name for name in EXPERTS.get(c.env_id, {}) if name != reference and np.isfinite(mean.get(name, np.nan))]
+        rival = min(rivals, key=mean.__getitem__) if rivals else None
+        value, expert = mean[c.label], mean[reference]
+        row.update(status="done", env_id=c.env_id, metric=metric, reference=reference, value=value, expert=expert,
+                   change=_change(value, expert), rival=rival or "",
+                   rival_value=mean[rival] if rival else float("nan"),
+                   change_rival=_change(value, mean[rival]) if rival else float("nan"))
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for trial in trials:
         key = (trial.config.env_id, trial.label)
