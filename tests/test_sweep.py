@@ -75,6 +75,23 @@ def test_the_table_is_the_mean_and_interval_over_training_seeds_of_evaluating_th
     assert len((out / "sweep.csv").read_text().splitlines()) == 5
 
 
+def test_an_evaluation_of_other_seeds_is_a_failed_row(swept, tmp_path):
+    import shutil
+
+    from agents.sweep import report
+
+    tmp, argv, _ = swept
+    copy = tmp_path / "out"
+    shutil.copytree(tmp / "out", copy)
+    evaluation = json.loads((copy / "beta=0.1_seed=1" / "evaluation.json").read_text())
+    evaluation["seeds"] = [7, 8]
+    (copy / "beta=0.1_seed=1" / "evaluation.json").write_text(json.dumps(evaluation))
+    document = report(trials_from_args(build_parser().parse_args(argv)), copy)
+    row = next(t for t in document["trials"] if t["run_dir"] == "beta=0.1_seed=1")
+    assert row["status"] == "failed" and "not of this trial's configuration" in row["error"]
+    assert document["groups"][0]["seeds"] == [0] and document["groups"][1]["seeds"] == [0, 1]
+
+
 def test_a_trial_gives_the_model_of_the_same_training_run_alone(swept, tmp_path):
     tmp, argv, _ = swept
     trial = next(t for t in trials_from_args(build_parser().parse_args(argv)) if t.name == "beta=0.2_seed=1")
