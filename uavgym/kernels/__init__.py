@@ -1,15 +1,16 @@
-"""Compiled kernels for the hot loops of the plants (numba), each with a pure-numpy twin.
+"""Compiled kernels (numba): each plant's control period and the experts' laws, written once.
 
-The numpy code in ``uavgym/plants`` and ``uavgym/integrators.py`` is the specification; a kernel here does
-the same arithmetic copy by copy in one compiled loop, because at small N the cost of a numpy step is the
-per-call overhead of its many small array operations, not the arithmetic. Tests compare every kernel
-against its numpy twin (to 1e-12; the kernels call the C library's ``tan`` where numpy uses its own SIMD
-``tan``, so the last bit can differ). A kernel treats each copy on its own, so copy ``i`` of a batch of N
-gets the same bits as a batch of one.
+A kernel treats each copy on its own in one compiled loop, because at small N the cost of a numpy step is
+the per-call overhead of its many small array operations, not the arithmetic; copy ``i`` of a batch of N
+gets the same bits as a batch of one. The numpy models in ``uavgym/plants`` are the tests' oracle: tests
+compare every kernel with them (to 1e-12; the kernels call the C library's ``tan`` where numpy uses its own
+SIMD ``tan``, so the last bit can differ).
 
 Kernels are compiled when numba imports and the environment variable ``UAVGYM_NUMBA`` is not ``0``;
 otherwise the same functions run as plain Python (:func:`njit`). numba is imported, and a kernel compiled
-(then cached on disk), only when a kernel module is first imported, so ``import uavgym`` stays cheap.
+(then cached on disk), only when a kernel module is first imported, so ``import uavgym`` stays cheap. A
+cached kernel is stamped with every source of ``uavgym`` and ``baselines``, so an edit of any of them (not
+only of the kernel's own file) recompiles it.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import os
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
+from pathlib import Path
 from typing import Callable
 
 ENV_VAR = "UAVGYM_NUMBA"
@@ -35,6 +37,47 @@ def enabled() -> bool:
     return True
 
 
+SOURCE_PACKAGES = ("uavgym", "baselines")
+"""The packages whose kernels are cached on disk: a cached kernel is valid only for the sources of both as they
+were when it was compiled (see :func:`_stamp_caches_with_every_source`)."""
+
+
+@lru_cache(maxsize=None)
+def _sources_stamp() -> tuple:
+    """(path, mtime, size) of every Python file of :data:`SOURCE_PACKAGES`, read once per process."""
+    root = Path(__file__).resolve().parents[2]
+    return tuple((str(f), f.stat().st_mtime_ns, f.stat().st_size)
+                 for package in SOURCE_PACKAGES for f in sorted((root / package).rglob("*.py")))
+
+
+@lru_cache(maxsize=None)
+def _stamp_caches_with_every_source() -> None:
+    """Make numba's on-disk cache of a uavgym or baselines kernel go stale when any source of the two packages
+    changes, not only the kernel's own file.
+
+    numba stamps a cached function with its own file only, but a compiled kernel carries the code of every
+    function it calls, from other files too (a plant's equations, ``kernels/scalar.py``, an expert's law): a
+    change there would otherwise leave the old machine code running. The stamp here is every source file's
+    path, modification time and size; an edit anywhere recompiles the kernels on their next import (once).
+    """
+    from numba.core.caching import CacheImpl, InTreeCacheLocator, UserWideCacheLocator
+
+    root = str(Path(__file__).resolve().parents[2])
+    ours = tuple(os.path.join(root, package) + os.sep for package in SOURCE_PACKAGES)
+
+    class EverySourceStamp:
+        def get_source_stamp(self) -> tuple:
+            return _sources_stamp()
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            return super().from_function(py_func, py_file) if os.path.abspath(py_file).startswith(ours) else None
+
+    stamped = [type(f"EverySource{base.__name__}", (EverySourceStamp, base), {})
+               for base in (InTreeCacheLocator, UserWideCacheLocator)]  # in-tree, else the user-wide cache directory
+    CacheImpl._locator_classes[:0] = stamped
+
+
 def njit(fn: Callable) -> Callable:
     """``numba.njit`` with the settings every uavgym kernel uses, or ``fn`` itself when kernels are off.
 
@@ -48,6 +91,7 @@ def njit(fn: Callable) -> Callable:
         return fn
     import numba
 
+    _stamp_caches_with_every_source()
     return numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")(fn)
 
 
