@@ -127,7 +127,7 @@ def test_observation_holds_the_faulty_saturated_measurement_not_the_truth():
     obs, info = env.reset(seed=0)
     base = env.unwrapped
     spec = base.control_spec
-    trim = spec.normalize(base.batch.trim.moment).astype(np.float32)
+    trim = spec.normalize(base.batch.input_rest).astype(np.float32)
     faults_active = clipped = 0
     for k in range(900):  # through the first 4 s of the gust at 5 s
         obs, _, te, _, info = env.step(trim)
@@ -149,7 +149,7 @@ def test_observation_holds_the_faulty_saturated_measurement_not_the_truth():
 def test_disturbances_in_info():
     env = make()
     env.reset(seed=0)
-    trim = env.unwrapped.control_spec.normalize(env.unwrapped.batch.trim.moment).astype(np.float32)
+    trim = env.unwrapped.control_spec.normalize(env.unwrapped.batch.input_rest).astype(np.float32)
     for _ in range(750):
         _, _, _, _, info = env.step(trim)
     # t = 7.5 s: the 1-cosine gust at its peak, d2 as printed, fault 0.5 erf(k t) deg
@@ -245,6 +245,49 @@ def test_residual_env_with_zero_action_is_the_expert():
     assert obs_r.shape == (21,)
 
 
+# ---------------------------------------------------------------- the batch on the PlantBatch base
+
+
+def test_the_batch_is_a_plant_batch_with_its_effects_in_draw_order_and_the_generic_vector_env():
+    from uavgym.effects.protocol import Effect
+    from uavgym.envs.batch import PlantBatch
+    from uavgym.envs.fixed_wing import DEFAULT_REWARD, FixedWingBatch
+    from uavgym.perturbations import perturb
+    from uavgym.vector.base import PlantVectorEnv
+
+    sc = perturb(perturb(SCENARIOS["randomized"], "step-disturbance"), "sensor-noise")
+    batch = FixedWingBatch(sc, 3)
+    assert isinstance(batch, PlantBatch) and batch.reward_weights is DEFAULT_REWARD and batch.noise is None
+    assert batch.effects == (batch.gust, batch.turbulence, batch.disturbance, batch.fault, batch.sensor_noise)
+    assert all(isinstance(e, Effect) for e in batch.effects) and len(batch.disturbance.parts) == 3  # 2 sines, step
+    assert batch.params == sc.simulated_params() and batch.spec.model == sc.model()
+    with pytest.raises(TypeError, match="FixedWingScenario"):
+        FixedWingBatch(SCENARIOS["paper"].plant, 1)
+    with pytest.raises(TypeError, match="FixedWingParams"):
+        dataclasses.replace(SCENARIOS["paper"], plant=None)
+    envs = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point")
+    assert isinstance(envs.unwrapped, PlantVectorEnv) and type(envs.unwrapped.batch) is FixedWingBatch
+
+
+def test_kept_rows_after_a_partial_reset_are_the_rows_observed_anew():
+    """The truth and measurement the batch keeps from its last step, with the reset copies observed again,
+    are bit for bit those of every copy observed anew."""
+    noisy = dataclasses.replace(SCENARIOS["randomized"], measurement_noise=(1e-3,) * 6)
+    envs = gym.make_vec(ENV_ID, num_envs=5, vectorization_mode="vector_entry_point", scenario=noisy)
+    envs.reset(seed=4)
+    batch, rng = envs.unwrapped.batch, np.random.default_rng(1)
+    for k in range(12):
+        envs.step(rng.uniform(-1, 1, (5, 3)).astype(np.float32))
+        if k in (4, 5, 9):  # twice in a row, then once
+            envs.reset(options={"reset_mask": np.array([k != 9, False, True, False, k == 5])})
+        kept, kept_y = batch.truth(), batch.measurement().y
+        batch._observed_key = None  # forget the kept rows
+        fresh, fresh_y = batch.truth(), batch.measurement().y
+        assert kept_y.tobytes() == fresh_y.tobytes(), k
+        for key in kept:
+            assert kept[key].tobytes() == fresh[key].tobytes(), (k, key)
+
+
 # ---------------------------------------------------------------- the compiled step
 
 from uavgym import kernels  # noqa: E402
@@ -278,14 +321,14 @@ def test_kernel_rk4_matches_the_integrator_over_the_numpy_derivatives():
 
     def f(xx, tau):
         s = t0 + tau
-        return fw.derivatives(xx, u, held + gust(s), sum(d(s) for d in sines) + step(s), p)
+        return fw.derivatives(xx, u, held + gust.value(s), sum(d.value(s) for d in sines) + step.value(s), p)
 
     expected = integrate_zoh(f, x, 0.01, 2)
     P, K, Ji = fw.aero_constants(p), fw.throttle_constants(p), fw.inverse_inertia(p)
     out, xd, W, E = np.empty_like(x), np.empty_like(x), np.empty((6, 12)), np.empty((2, 3))
     sine_params = np.stack([d.params for d in sines], 1)
     for i in range(n):  # the kernel's per-copy functions, called from Python
-        kernel.integrate(x, i, u, held, gust.params, sc.gust.duration, sine_params, step.params,
+        kernel.integrate(x, i, u, held[i], gust.params, sc.gust.duration, sine_params, step.params,
                          step.time.astype(float), True, t0[i], 0.01, 2, P, K, Ji, out, W, E)
         E[0], E[1] = held[i], 1e-3 * u[i]
         kernel.derivatives(x, i, u, i, E, P, K, Ji, xd, i)

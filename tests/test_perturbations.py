@@ -199,7 +199,7 @@ SINUSOIDAL = {
     "uavgym/QuadrotorAttitude-v0": lambda b, t: b.disturbance.value(t),
     "uavgym/QuadrotorTrajectory-v0": lambda b, t: b.disturbance.value(t),
     "uavgym/SlungLoad-v0": lambda b, t: b.disturbance(t),
-    "uavgym/FixedWingAttitude-v0": lambda b, t: b.disturbance_d2(t),
+    "uavgym/FixedWingAttitude-v0": lambda b, t: b.disturbance.value(t),
 }
 """How to evaluate each sinusoidal plant's disturbance at times t (one per copy)."""
 
@@ -222,7 +222,7 @@ def test_fast_disturbance_speeds_up_the_fixed_wing_gust_and_turbulence():
     nominal = batch_after_reset(env_id, base, 1)
     fast = batch_after_reset(env_id, pert.perturb(base, "fast-disturbance"), 1)
     t = np.linspace(4.0, 8.0, 41)
-    gust = lambda b, s: np.concatenate([b.gust(np.array([v])) for v in s])  # noqa: E731
+    gust = lambda b, s: np.concatenate([b.gust.value(np.array([v])) for v in s])  # noqa: E731
     np.testing.assert_allclose(gust(fast, t), 1.5 * gust(nominal, 5.0 + 2.5 * (t - 5.0)), atol=1e-9)
     turbulent = scenario(env_id, "turbulence-moderate")
     (s0, l0), (s1, l1) = turbulent.turbulence.scales(), pert.perturb(turbulent, "fast-disturbance").turbulence.scales()

@@ -48,7 +48,7 @@ def test_settling_and_recovery_times():
 def test_scenarios_of_our_settings_are_the_registered_ones_and_probes_share_runs():
     ours = rep.scenarios(rep.Settings())
     assert ours["paper"] == get_scenario("paper") and ours["paper-no-fault"] == get_scenario("paper-no-fault")
-    assert ours["paper-250Nm"].params.moment_limit == (rep.LOW_INPUT_LIMIT,) * 3
+    assert ours["paper-250Nm"].plant.moment_limit == (rep.LOW_INPUT_LIMIT,) * 3
     # the half-moment-limit probe runs `paper` at 250 N m: the anti-windup scenario itself, so the runs are shared
     half = rep.scenarios(dataclasses.replace(rep.Settings(), moment_limit=250.0))
     assert half["paper"] == ours["paper-250Nm"]

@@ -16,7 +16,7 @@ def _run(spec, copies, steps, dt, seed0=0):
     state.reset([np.random.default_rng(seed0 + i) for i in range(copies)], range(copies))
     out = np.empty((steps, copies, 3))
     for k in range(steps):
-        out[k] = state.value()
+        out[k] = state.value(np.full(copies, k * dt))
         state.advance()
     return out
 
@@ -94,7 +94,7 @@ def test_one_minus_cosine_gust():
     spec = DiscreteGust(amplitude=(30.0, 20.0, 10.0), duration=5.0, start=5.0)
     g = DiscreteGustState(spec, 1)
     t = np.array([0.0, 5.0, 7.5, 10.0, 10.01, 6.25])
-    out = np.concatenate([g(t[i:i + 1]) for i in range(len(t))])
+    out = np.concatenate([g.value(t[i:i + 1]) for i in range(len(t))])
     np.testing.assert_allclose(out[[0, 1, 3, 4]], 0.0, atol=1e-12)
     np.testing.assert_allclose(out[2], [30.0, 20.0, 10.0])  # the peak in the middle
     np.testing.assert_allclose(out[5], 0.5 * np.array([30.0, 20.0, 10.0]))  # (1 - cos(pi/2)) / 2 = 1/2
@@ -107,19 +107,45 @@ def test_one_minus_cosine_gust():
 
 
 def test_the_kernels_period_of_the_filters_is_advance_bit_for_bit():
+    """The states a compiled period writes (compiled_period) are what advance() computes, and the kernel's gust
+    of them is value()."""
     from uavgym.kernels import fixed_wing as kernel
 
     spec = DrydenTurbulence("severe", altitude=300.0, airspeed=90.0, sigma_scale=(0.5, 1.5))
     numpy_, compiled = DrydenTurbulenceState(spec, 4, 0.01), DrydenTurbulenceState(spec, 4, 0.01)
     for state in (numpy_, compiled):
         state.reset([np.random.default_rng(i) for i in range(4)], range(4))
-    gust = np.empty((4, 3))
-    for _ in range(2 * DrydenTurbulenceState.BLOCK + 3):  # through two refills of the noise blocks
+    gust = np.empty(3)
+    for k in range(2 * DrydenTurbulenceState.BLOCK + 3):  # through two refills of the noise blocks
         numpy_.advance()
-        noise, after = compiled.period_noise(), np.empty((4, 3, 2))
+        noise, after = compiled.compiled_period()
         for i in range(4):
             kernel.dryden_period(i, compiled.state, noise, compiled.Phi, compiled.chol, after)
-            kernel.dryden_gust(i, after, compiled.sigma, compiled.C, gust)
-        compiled.take_period(after)
+        compiled.advance()
         assert compiled.state.tobytes() == numpy_.state.tobytes()
-        assert gust.tobytes() == numpy_.value().tobytes()
+        t = np.full(4, (k + 1) * 0.01)
+        for i in range(4):
+            kernel.dryden_gust(i, True, compiled.state, compiled.sigma, compiled.C, gust)
+            assert gust.tobytes() == numpy_.value(t)[i].tobytes()
+
+
+def test_gust_turbulence_and_fault_follow_the_effect_protocol():
+    from uavgym.effects.faults import ErfSensorFault, ErfSensorFaultState
+    from uavgym.effects.protocol import Effect
+
+    n, rows = 5, np.array([3, 1])
+    rngs = [np.random.default_rng(i) for i in range(n)]
+    t = np.linspace(0.0, 9.0, n)
+    effects = (DiscreteGustState(DiscreteGust(amplitude_scale=(0.5, 1.5), start_range=(0.0, 5.0)), n),
+               DrydenTurbulenceState(DrydenTurbulence(sigma_scale=(0.5, 1.5)), n, 0.01),
+               ErfSensorFaultState(ErfSensorFault(amplitude_scale=(0.0, 2.0), random_sign=True), n))
+    for effect in effects:
+        assert isinstance(effect, Effect)
+        effect.reset(rngs, range(n))
+        before = effect.value(t)
+        assert np.ptp(before[:, 0]) > 0  # every copy drew its own
+        np.testing.assert_array_equal(effect.value(t[rows], rows), before[rows])
+        effect.advance()
+        moves = isinstance(effect, DrydenTurbulenceState)  # a filter; the gust and the fault are functions of time
+        assert np.array_equal(effect.value(t), before) != moves
+

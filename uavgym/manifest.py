@@ -31,8 +31,6 @@ class PlantSpec:
         residual id's expert); the others are its rivals
     :param reproduction: the module of the paper's reproduction (``baselines.reproduction.paper000``)
     :param doc: where the equations and our choices are written down (a heading of docs/MODELS.md)
-    :param vector_env: a native vector env as ``"module:Class"``, for a plant whose env is not yet served by
-        the generic one (:mod:`uavgym.vector.plant`); None: the generic one
     """
 
     name: str
@@ -43,7 +41,6 @@ class PlantSpec:
     experts: Mapping[str, str]
     reproduction: str
     doc: str
-    vector_env: str | None = None
 
     def __post_init__(self) -> None:
         if not self.env_id.endswith("-v0") or "-Residual-" in self.env_id:
@@ -65,8 +62,8 @@ class PlantSpec:
 
     @property
     def vector_entry_point(self) -> str:
-        """The plain id's ``vector_entry_point``: :attr:`vector_env`, else the generic vector env of :attr:`env`."""
-        return self.vector_env or "uavgym.vector.plant:" + self.env.replace(":", ".")
+        """The plain id's ``vector_entry_point``: the generic vector env of :attr:`env` (:mod:`uavgym.vector.plant`)."""
+        return "uavgym.vector.plant:" + self.env.replace(":", ".")
 
     def register(self) -> None:
         """Register the plain id and the residual id with Gymnasium (ids that exist already are left alone).
@@ -101,7 +98,6 @@ PLANTS: tuple[PlantSpec, ...] = (
                  "backstepping": "baselines.fixed_wing:TraditionalBackstepping",
                  "pid": "baselines.fixed_wing:CascadedPID"},
         reproduction="baselines.reproduction.paper001", doc="docs/MODELS.md, Paper 001",
-        vector_env="uavgym.vector.fixed_wing:FixedWingAttitudeVectorEnv",
     ),
     PlantSpec(
         name="quadrotor_delay", env_id="uavgym/QuadrotorDelay-v0",

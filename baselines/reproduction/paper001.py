@@ -119,9 +119,9 @@ FACTORIES: dict[str, tuple[Callable[..., Any], dict[str, Any]]] = {
 def _moment_limit(sc: FixedWingScenario, limit: float) -> FixedWingScenario:
     """``sc`` (``paper``) with every moment limit ``limit`` (N m), named ``paper-<limit>Nm``; ``sc`` itself
     at its own limit."""
-    if tuple(sc.params.moment_limit) == (limit,) * 3:
+    if tuple(sc.plant.moment_limit) == (limit,) * 3:
         return sc
-    return replace(sc, name=f"paper-{limit:g}Nm", params=replace(sc.params, moment_limit=(float(limit),) * 3),
+    return replace(sc, name=f"paper-{limit:g}Nm", plant=replace(sc.plant, moment_limit=(float(limit),) * 3),
                    description=f"ours: paper with {limit:g} N m moment limits")
 
 
@@ -185,7 +185,7 @@ def tracking_metrics(tr: Trajectory, scenario: FixedWingScenario, band: float) -
         settle = float("inf")
     recovery = (metrics.settling_time(t, e, band=band, t0=gust.start + gust.duration) if gust is not None
                 else float("nan"))
-    limit = scenario.params.input_limit
+    limit = scenario.plant.input_limit
     return {
         "terminated": False,
         "rmse_deg": {a: float(np.rad2deg(env[f"rmse_{a}_rad"])) for a in AXES},
@@ -400,7 +400,7 @@ def discussion(res: dict[str, Any]) -> str:
     ep = est["paper"].get("paper")
     fault_deg = float(np.rad2deg(np.max(np.abs(res["runs"]["paper"]["paper"]["fault"]))))
     fr = _ratio(ep["fault_error_rms_deg"], ep["fault_rms_deg"]) if ep else {}
-    params = get_scenario("paper").params
+    params = get_scenario("paper").plant
     qbar = 0.5 * float(isa_density(params.trim_altitude)) * params.trim_airspeed**2
     beta_err = np.deg2rad(fault_deg)
     moment = qbar * params.wing_area * params.span * beta_err * np.array([params.Cl_beta, 0.0, params.Cn_beta])

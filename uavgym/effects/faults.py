@@ -1,4 +1,5 @@
-"""Sensor faults as batch-first effects."""
+"""Sensor faults as batch-first effects: a frozen spec a scenario holds and its per-copy state, an
+:class:`uavgym.effects.protocol.Effect` (a function of time: ``advance()`` does nothing)."""
 
 from __future__ import annotations
 
@@ -49,13 +50,15 @@ class ErfSensorFault:
 
 
 class ErfSensorFaultState(PerCopyParams):
-    """Per-copy amplitudes (m,) of an :class:`ErfSensorFault` for N copies, evaluated batch-first."""
+    """Per-copy amplitudes (m,) of an :class:`ErfSensorFault` for N copies, evaluated batch-first (``rate`` (m,)
+    and ``spec.start`` are the same for every copy)."""
 
     def __init__(self, spec: ErfSensorFault, num_envs: int) -> None:
         super().__init__(spec, np.asarray(spec.amplitude, dtype=float), num_envs)
         self.rate = np.asarray(spec.rate, dtype=float)
 
-    def __call__(self, t: np.ndarray) -> np.ndarray:
-        """s(t) of shape (N, m) for the copies' times ``t`` (N,)."""
+    def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """s(t) of shape (N, m) for the copies' times ``t`` (N,) (of copies ``rows`` only, ``t`` their times, if
+        given; :class:`uavgym.effects.protocol.Effect`, a function of time)."""
         tau = np.maximum(t - self.spec.start, 0.0)[:, None]
-        return self.params * erf(self.rate * tau)
+        return self.rows_params(rows) * erf(self.rate * tau)

@@ -4,8 +4,10 @@ App. A). Velocities are gust components along the vehicle's body axes (m/s), to 
 ground velocity to get the air-relative velocity; both effects work for any plant.
 
 Each effect is split like :mod:`uavgym.effects.disturbances`: a frozen spec a scenario holds as data, and
-a state with one row of drawn parameters per copy, ``reset(rngs, rows)`` drawing row ``i`` from generator
-``i``, so copy i of a vector env and a single env seeded alike see the same wind.
+a state with one row of drawn parameters per copy that follows :class:`uavgym.effects.protocol.Effect`:
+``reset(rngs, rows)`` draws row ``i`` from generator ``i`` (so copy i of a vector env and a single env seeded
+alike see the same wind), ``value(t, rows)`` is the gust, ``advance()`` moves the Dryden filters one control
+period on (the 1-cosine gust is a function of time).
 """
 
 from __future__ import annotations
@@ -224,6 +226,7 @@ class DrydenTurbulenceState:
         self.rngs: list[np.random.Generator | None] = [None] * num_envs
         self.rows = np.arange(num_envs)
         self._stationary = spec.stationary_cholesky()
+        self._moved: np.ndarray | None = None
 
     def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
         """Restart the filters of copies ``rows`` from their stationary distribution, copy ``rows[j]``
@@ -237,24 +240,32 @@ class DrydenTurbulenceState:
             self.noise[row] = child.standard_normal((self.BLOCK, 3, 2))
             self.index[row] = 0
 
-    def value(self) -> np.ndarray:
-        """The gust (N, 3) (m/s) held over the period that starts now."""
-        return self.sigma * np.einsum("ai,nai->na", self.C, self.state)
+    def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """The gust (N, 3) (m/s) held over the period that starts at the copies' times ``t`` (of copies ``rows``
+        only, if given): sigma_a (C_a . x_a) per axis a (:class:`uavgym.effects.protocol.Effect`)."""
+        gust = self.sigma * np.einsum("ai,nai->na", self.C, self.state)
+        return gust if rows is None else gust[rows]
 
     def period_noise(self) -> np.ndarray:
         """The unit noise (N, 3, 2) that drives this control period of every filter."""
         return self.noise[self.rows, self.index]
 
-    def advance(self) -> None:
-        """Move every filter one control period on (call once per step, after :meth:`value`):
-        x_{k+1} = Phi x_k + chol(Q_d) n_k per axis."""
-        n = self.period_noise()
-        self.take_period(np.einsum("aij,naj->nai", self.Phi, self.state) + np.einsum("aij,naj->nai", self.chol, n))
+    def compiled_period(self) -> tuple[np.ndarray, np.ndarray]:
+        """For a compiled period that moves the filters itself (:func:`uavgym.kernels.fixed_wing.dryden_period`,
+        the arithmetic of :meth:`advance`): this period's unit noise (N, 3, 2) and a new array (N, 3, 2) for the
+        filter states after the period, which the next :meth:`advance` takes instead of computing them."""
+        self._moved = np.empty_like(self.state)
+        return self.period_noise(), self._moved
 
-    def take_period(self, state: np.ndarray) -> None:
-        """Accept the filter states (N, 3, 2) after this period (:meth:`advance`, or a compiled kernel that does
-        its arithmetic: :func:`uavgym.kernels.fixed_wing.dryden_period`) and move on to the next period's noise."""
-        self.state = state
+    def advance(self) -> None:
+        """Move every filter one control period on (once per step, after :meth:`value`):
+        x_{k+1} = Phi x_k + chol(Q_d) n_k per axis (or the states a compiled period wrote,
+        :meth:`compiled_period`); then on to the next period's noise."""
+        if self._moved is None:
+            n = self.period_noise()
+            self.state = np.einsum("aij,naj->nai", self.Phi, self.state) + np.einsum("aij,naj->nai", self.chol, n)
+        else:
+            self.state, self._moved = self._moved, None
         self.index += 1
         for row in np.nonzero(self.index >= self.BLOCK)[0]:
             self.noise[row] = self.rngs[row].standard_normal((self.BLOCK, 3, 2))
@@ -307,9 +318,11 @@ class DiscreteGustState(PerCopyParams):
     def __init__(self, spec: DiscreteGust, num_envs: int) -> None:
         super().__init__(spec, np.concatenate([np.asarray(spec.amplitude, float), [spec.start]]), num_envs)
 
-    def __call__(self, t: np.ndarray) -> np.ndarray:
-        """The gust (N, 3) (m/s) at the copies' times ``t`` (N,)."""
-        s = (t - self.params[:, 3]) / self.spec.duration
+    def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """The gust (N, 3) (m/s) at the copies' times ``t`` (N,) (of copies ``rows`` only, ``t`` their times, if
+        given; :class:`uavgym.effects.protocol.Effect`, a function of time)."""
+        p = self.rows_params(rows)
+        s = (t - p[:, 3]) / self.spec.duration
         on = (s >= 0.0) & (s <= 1.0)
         shape = np.where(on, 0.5 * (1.0 - np.cos(2.0 * np.pi * s)), 0.0)
-        return self.params[:, :3] * shape[:, None]
+        return p[:, :3] * shape[:, None]

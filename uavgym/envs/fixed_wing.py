@@ -10,13 +10,14 @@ import numpy as np
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
-from uavgym.effects.disturbances import SinusoidalDisturbanceState, StepDisturbanceState
+from uavgym.effects.disturbances import SinusoidalDisturbanceState, StepDisturbanceState, SummedDisturbanceState
 from uavgym.effects.faults import ErfSensorFaultState
 from uavgym.effects.noise import MeasurementNoiseState
 from uavgym.effects.turbulence import DiscreteGustState, DrydenTurbulenceState
-from uavgym.envs.base import BatchEnv, KeptObservation
-from uavgym.integrators import substeps_for
+from uavgym.envs.base import BatchEnv
+from uavgym.envs.batch import Period, PlantBatch
 from uavgym.plants import fixed_wing as plant
+from uavgym.plants.fixed_wing import FixedWingParams
 from uavgym.plants.fixed_wing_model import inertia_constants
 from uavgym.render import Scene, aerospace_rotation
 from uavgym.rewards import TrackingReward
@@ -42,6 +43,9 @@ FINE_SCALE = np.asarray(EXPERT_ERROR)
 ENVELOPE = np.array([plant.MAX_AERO_ANGLE, plant.MIN_AIRSPEED, plant.MAX_RATE, plant.MAX_BANK])
 """The flight envelope the termination codes 2-5 check (:data:`TERMINATION_REASONS`)."""
 
+_AS_COMPILED = contextlib.nullcontext()
+"""The floating-point warnings of a compiled kernel: none (numba does not raise numpy's)."""
+
 TERMINATION_REASONS = {
     1: "non-finite state (the simulation diverged)",
     2: f"|alpha| or |beta| beyond {np.rad2deg(plant.MAX_AERO_ANGLE):.0f} deg",
@@ -51,13 +55,7 @@ TERMINATION_REASONS = {
 }
 
 
-def _quiet() -> contextlib.AbstractContextManager:
-    """numpy's floating-point warnings off where the kernels run as Python (kernels off): a diverging copy
-    gives inf and nan there, as it does compiled."""
-    return contextlib.nullcontext() if kernels.enabled() else np.errstate(all="ignore")
-
-
-class FixedWingBatch(KeptObservation):
+class FixedWingBatch(PlantBatch):
     """N copies of the fixed-wing plant in one scenario, stepped together (the env's batch-first core).
 
     Per control period: the command (control moments) is saturated (+-u_bar_2, the rule of
@@ -66,184 +64,156 @@ class FixedWingBatch(KeptObservation):
     (:func:`uavgym.plants.fixed_wing.derivatives`). The measurement is y = [sat1(chi1 + s), p, q, r]: the faulty
     attitude clipped at +-u_bar_1 (the same saturation) and the rate gyros (**our choice**: paper 001 measures
     chi1 only; with chi1 alone chi2 and d1 enter alpha/beta/mu only as the sum g1 chi2 + d1 and cannot be
-    told apart, so we add the gyros every fixed-wing autopilot has, unfaulted).
+    told apart, so we add the gyros every fixed-wing autopilot has, unfaulted); with the scenario's
+    ``measurement_noise`` n = [n1, n2] (:class:`~uavgym.effects.noise.MeasurementNoiseState`, one sample per
+    step), y = [sat1(chi1 + n1 + s), p + n2].
 
-    The whole period (saturation, effects, RK4, truth, termination code, measurement and observation) is
-    :func:`uavgym.kernels.fixed_wing.step`, one loop over the copies, compiled when kernels are on and run by
-    Python on the same functions when they are off; the reward follows it (:class:`TrackingReward`).
-
-    Same interface as :class:`uavgym.envs.quadrotor_delay.DelayBatch`: ``reset(rngs, rows)``,
-    ``measurement()``, ``observation(m)``, ``truth(rows)``, ``step(command)``, ``spec``.
+    The effects (:class:`uavgym.effects.protocol.Effect`), reset in this order (fixed, so seeds reproduce) after
+    the initial attitude: :attr:`gust` (1-cosine), :attr:`turbulence` (Dryden), :attr:`disturbance` (paper 001's
+    d2: its sinusoids, then a step), :attr:`fault` (the attitude sensors' erf fault) and :attr:`sensor_noise`
+    (the noise enters before the fault and the output saturation, so it is not the base's additive
+    :attr:`noise`, which stays None). The whole period (saturation, effects, RK4, truth, termination code,
+    measurement and observation) is :func:`uavgym.kernels.fixed_wing.step`, one loop over the copies, compiled
+    when kernels are on and run by Python on the same functions when they are off; the effects' arithmetic is
+    the kernel's, their parameters and filter states the effects' own.
     """
 
-    def __init__(self, scenario: FixedWingScenario, num_envs: int, reward: TrackingReward) -> None:
-        p = scenario.params  # the nominal airframe the controllers are told (through the model)
-        self.scenario, self.num_envs, self.reward_weights = scenario, num_envs, reward
-        self.params = scenario.simulated_params()  # the airframe simulated
-        self.dt = scenario.control_period
-        self.substeps = substeps_for(scenario.control_period, scenario.physics_step)
-        self.limit = p.input_limit
-        self.output_limit = None if scenario.output_limit is None else np.asarray(scenario.output_limit, float)
-        self.trim = plant.trim(p)
-        self.model = scenario.model()
-        self.spec = ControlSpec(
-            dt=self.dt,
-            input_low=-self.limit,
-            input_high=self.limit.copy(),
-            model=self.model,
-            input_names=("L_c", "M_c", "N_c"),
-            observe=self.observation,
-            observation_size=OBS_SIZE,
+    scenario_type = FixedWingScenario
+    termination_reasons = TERMINATION_REASONS
+    default_reward = DEFAULT_REWARD
+    state_size = 12
+    disturbance_channels = 3
+
+    def __init__(self, scenario: FixedWingScenario, num_envs: int = 1, reward: TrackingReward | None = None) -> None:
+        super().__init__(scenario, num_envs, reward)
+        self.effects = tuple(e for e in (self.gust, self.turbulence, self.disturbance, self.fault, self.sensor_noise)
+                             if e is not None)
+
+    @property
+    def params(self) -> FixedWingParams:
+        """The airframe as simulated (:meth:`~uavgym.scenarios.fixed_wing.FixedWingScenario.simulated_params`);
+        the controllers are told the scenario's ``plant``."""
+        return self._simulated
+
+    def control_spec(self) -> ControlSpec:
+        limit = self.scenario.plant.input_limit
+        return ControlSpec(
+            dt=self.dt, input_low=-limit, input_high=limit.copy(), model=self.scenario.model(),
+            input_names=("L_c", "M_c", "N_c"), observe=self.observation, observation_size=OBS_SIZE,
         )
-        self.gust = DiscreteGustState(scenario.gust, num_envs) if scenario.gust is not None else None
-        self.turbulence = (DrydenTurbulenceState(scenario.turbulence, num_envs, self.dt)
-                           if scenario.turbulence is not None else None)
-        self.d2 = [SinusoidalDisturbanceState(d, num_envs) for d in scenario.d2]
-        self.step_disturbance = (StepDisturbanceState(scenario.step_disturbance, num_envs)
-                                 if scenario.step_disturbance is not None else None)
-        self.noise = (MeasurementNoiseState(scenario.measurement_noise, num_envs)
-                      if scenario.measurement_noise is not None else None)
-        self.fault = ErfSensorFaultState(scenario.fault, num_envs) if scenario.fault is not None else None
-        self.x = np.zeros((num_envs, 12))
-        self.t = np.zeros(num_envs)
-        self.step_count = np.zeros(num_envs, dtype=np.int64)
-        self.last_input = np.tile(self.trim.moment, (num_envs, 1))
-        self.first = np.ones(num_envs, dtype=bool)
+
+    def setup(self) -> None:
+        sc, n = self.scenario, self.num_envs
+        self._simulated = sc.simulated_params()
+        self.input_rest = plant.trim(sc.plant).moment
+        self.gust = DiscreteGustState(sc.gust, n) if sc.gust is not None else None
+        self.turbulence = DrydenTurbulenceState(sc.turbulence, n, self.dt) if sc.turbulence is not None else None
+        sines = [SinusoidalDisturbanceState(d, n) for d in sc.d2]
+        # the kernel reads every sinusoid's parameters from one array: each state's rows are a view of it, which
+        # its reset fills in place
+        self._sines = np.zeros((n, len(sines), 3, 3))
+        for j, sine in enumerate(sines):
+            sine.params = self._sines[:, j]
+        steps = StepDisturbanceState(sc.step_disturbance, n) if sc.step_disturbance is not None else None
+        parts = sines + ([steps] if steps is not None else [])
+        self.disturbance = (None if not parts else parts[0] if len(parts) == 1 else SummedDisturbanceState(parts))
+        self.fault = ErfSensorFaultState(sc.fault, n) if sc.fault is not None else None
+        self.sensor_noise = (MeasurementNoiseState(sc.measurement_noise, n) if sc.measurement_noise is not None
+                             else None)
         # the step's functions (:mod:`uavgym.kernels.fixed_wing`; importing it imports numba, so not at the
-        # import of this module)
+        # import of this module) and their per-copy arrays and constants (zeros for an effect the scenario lacks)
         from uavgym.kernels import fixed_wing as kernel
 
         self._kernel = kernel
-        self._kernel_args = self._effect_arrays()
+        self._per_copy = dict(
+            gust=self.gust.params if self.gust is not None else np.zeros((n, 4)),
+            steps=steps.params if steps is not None else np.zeros((n, 3)),
+            fault=self.fault.params if self.fault is not None else np.zeros((n, 3)),
+        )
+        calm = np.zeros((n, 3, 2))
+        self._no_dryden = (calm, calm, np.zeros((n, 3)), calm)  # filter states, noise, sigma, states after
+        self._no_noise = np.zeros((n, 6))
+        turbulence, model, simulated = self.turbulence, self.spec.model, self._simulated
+        dryden_filter = ((turbulence.Phi, turbulence.chol, turbulence.C) if turbulence is not None else
+                         (np.zeros((3, 2, 2)), np.zeros((3, 2, 2)), np.zeros((3, 2))))
+        # the kernels' constants, in their order: the effects' (gust duration; step times; the fault's rates and
+        # start; the output limits; which effects there are) and the airframes' (the simulated one's
+        # aerodynamic, throttle and inverse-inertia constants; the controllers' model's)
+        effects = (
+            self.gust.spec.duration if self.gust is not None else 0.0,
+            steps.time.astype(float) if steps is not None else np.zeros(3), steps is not None, turbulence is not None,
+            self.fault.rate if self.fault is not None else np.ones(3),
+            float(sc.fault.start) if self.fault is not None else 0.0, self.fault is not None,
+            np.ones(3) if sc.output_limit is None else np.asarray(sc.output_limit, dtype=float),
+            sc.output_limit is not None, self.sensor_noise is not None,
+        )
+        airframes = (
+            plant.aero_constants(simulated), plant.throttle_constants(simulated), plant.inverse_inertia(simulated),
+            plant.aero_constants(sc.plant), inertia_constants(sc.plant),
+            np.array([model.airspeed, model.density, model.thrust]),
+        )
+        self._observe_constants = (*effects, *airframes, dryden_filter[2])
+        self._step_constants = (self.input_half, *effects, *airframes, self.spec.input_low, self.spec.input_high,
+                                OBS_SCALE, FINE_SCALE, ENVELOPE, dryden_filter, self.dt, self.substeps)
         # the reference depends on the time alone and t = step_count * dt: every step of an episode is
         # evaluated once, here, and looked up by step count
-        self._reference_table = scenario.reference(np.arange(scenario.num_steps + 1) * self.dt)
-        # what the last step computed of the state it left (the Dryden gust held next, the truth row with
-        # the measurement, the reference), valid while ``t`` is the array it belongs to
-        self._held_now, self._observed_now, self._reference_now, self._now_key = None, None, None, None
-        self._no_noise, self._calm = np.zeros((num_envs, 6)), np.zeros((num_envs, 3))
-        self._no_dryden = (np.zeros((num_envs, 3, 2)), np.zeros((num_envs, 3, 2)), np.zeros((num_envs, 3)))
-        turbulence = self.turbulence
-        self._dryden_filter = ((turbulence.Phi, turbulence.chol, turbulence.C) if turbulence is not None else
-                               (np.zeros((3, 2, 2)), np.zeros((3, 2, 2)), np.zeros((3, 2))))
-        #: threads the step kernel may use for large batches (results do not depend on it)
-        self.threads = 1
+        self._reference_table = sc.reference(np.arange(sc.num_steps + 1) * self.dt)
+        # the kernel's rows (truth and measurement) of the state the last step left, valid while ``t`` is the
+        # array they belong to; the copies reset since then are observed again when next asked for
+        self._observed_now: np.ndarray | None = None
+        self._observed_key: np.ndarray | None = None
+        self._reset_since: np.ndarray | None = None
 
-    def _effect_arrays(self) -> dict[str, Any]:
-        """The constant arguments of the kernels (:mod:`uavgym.kernels.fixed_wing`) and the per-copy arrays of
-        the effects (the effect states' own arrays, changed in place at reset; zeros for an effect the
-        scenario lacks)."""
-        n, sc, model = self.num_envs, self.scenario, self.model
-        return dict(
-            gust=self.gust.params if self.gust is not None else np.zeros((n, 4)),
-            duration=self.gust.spec.duration if self.gust is not None else 0.0,
-            steps=self.step_disturbance.params if self.step_disturbance is not None else np.zeros((n, 3)),
-            step_time=(self.step_disturbance.time.astype(float) if self.step_disturbance is not None
-                       else np.zeros(3)),
-            has_step=self.step_disturbance is not None,
-            fault=self.fault.params if self.fault is not None else np.zeros((n, 3)),
-            fault_rate=self.fault.rate if self.fault is not None else np.ones(3),
-            fault_start=float(sc.fault.start) if self.fault is not None else 0.0,
-            has_fault=self.fault is not None,
-            output_limit=self.output_limit if self.output_limit is not None else np.ones(3),
-            has_output_limit=self.output_limit is not None,
-            P=plant.aero_constants(self.params), K=plant.throttle_constants(self.params),
-            Ji=plant.inverse_inertia(self.params), P0=plant.aero_constants(sc.params),
-            C0=inertia_constants(sc.params), nominal=np.array([model.airspeed, model.density, model.thrust]),
-        )
-
-    def _sines(self) -> np.ndarray:
-        """d2's sinusoids of every copy, (N, S, 3, 3)."""
-        if not self.d2:
-            return np.zeros((self.num_envs, 0, 3, 3))
-        return np.stack([d.params for d in self.d2], axis=1)
-
-    # ---------------------------------------------------------------- episode start
+    def draw_copy(self, rng: np.random.Generator, row: int) -> None:
+        """The initial attitude chi1(0) (the scenario's spread), chi2(0) = 0, at the trim airspeed and altitude."""
+        p = self._simulated
+        chi0 = self.scenario.sample_initial_attitude(rng)[:, None]
+        self.x[row] = plant.state_from_wind_angles(chi0[0], chi0[1], chi0[2], p.trim_airspeed, p.trim_altitude)[0]
 
     def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """Start new episodes in copies ``rows``, copy ``rows[j]`` drawing from ``rngs[j]``.
-
-        Draw order per copy (fixed, so seeds reproduce): initial attitude, gust, turbulence, d2 sinusoids,
-        d2 step, fault, measurement noise.
-        """
+        """:meth:`PlantBatch.reset`; the kept kernel rows of copies ``rows`` are computed again when asked for."""
         rows = np.asarray(rows, dtype=int)
-        rngs = list(rngs)
-        p = self.params
-        chi0 = np.stack([self.scenario.sample_initial_attitude(rng) for rng in rngs]) if len(rngs) else np.zeros((0, 3))
-        for effect in (self.gust, self.turbulence, *self.d2, self.step_disturbance, self.fault, self.noise):
-            if effect is not None:
-                effect.reset(rngs, rows)
-        self._kernel_args["sines"] = np.ascontiguousarray(self._sines())
-        self.x = self.x.copy()
-        if rows.size:
-            self.x[rows] = plant.state_from_wind_angles(chi0[:, 0], chi0[:, 1], chi0[:, 2], p.trim_airspeed,
-                                                        p.trim_altitude)
-        self.t = self.t.copy()
-        self.t[rows] = 0.0
-        self.step_count[rows] = 0
-        self.last_input = self.last_input.copy()
-        self.last_input[rows] = self.trim.moment
-        self.first[rows] = True
-
-    # ---------------------------------------------------------------- effects
-
-    def _held_wind(self) -> np.ndarray:
-        """The Dryden gust (N, 3) held over the period that starts now (zeros without turbulence)."""
-        if self.turbulence is None:
-            return self._calm
-        if self._now_key is self.t:
-            return self._held_now
-        return self.turbulence.value()
-
-    def disturbance_d2(self, t: np.ndarray) -> np.ndarray:
-        """Paper 001's d2 (N, 3) (rad/s^2) at times ``t``: the sinusoids plus the step."""
-        out = np.zeros((t.shape[0], 3))
-        for d in self.d2:
-            out = out + d(t)
-        return out + self.step_disturbance(t) if self.step_disturbance is not None else out
+        if rows.size == self.num_envs:
+            self._observed_key = None  # every copy anew
+        elif rows.size:
+            self._reset_since = rows if self._reset_since is None else np.union1d(self._reset_since, rows)
+        super().reset(rngs, rows)
 
     # ---------------------------------------------------------------- what is known
 
-    def reference_at(self, t: np.ndarray) -> np.ndarray:
-        """chi1d and its first two derivatives, (N, 3, 3)."""
-        return self.scenario.reference(t)
+    def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
+        """chi1d and its first two derivatives (n, 3, 3) of copies ``rows``, from the table when they fit it."""
+        try:
+            return self._reference_table[self.step_count[rows]]
+        except IndexError:  # an episode longer than the scenario's duration
+            return self.scenario.reference(self.t[rows])
 
-    def _reference(self, step_count: np.ndarray) -> np.ndarray:
-        """:meth:`reference_at` the times ``step_count * dt``, from the table when the episodes fit it."""
-        if self._now_key is self.t and step_count is self.step_count:
-            return self._reference_now
-        rows = self._reference_table.shape[0]
-        if (step_count[0] < rows if step_count.size == 1 else step_count.max(initial=0) < rows):
-            return self._reference_table[step_count]
-        return self.reference_at(step_count * self.dt)
-
-    def _observed(self) -> np.ndarray:
-        """:func:`uavgym.kernels.fixed_wing.observe` of every copy now, (N, TRUTH_SIZE)."""
-        if self._now_key is self.t:
-            return self._observed_now
-        a = self._kernel_args
-        out = np.empty((self.num_envs, self._kernel.TRUTH_SIZE))
-        noise = self.noise.at(self.step_count) if self.noise is not None else self._no_noise
-        with _quiet():
-            self._kernel.observe_batch(
-                self.x, self.last_input, self.t, self._held_wind(), a["gust"], a["duration"], a["sines"], a["steps"],
-                a["step_time"], a["has_step"], a["fault"], a["fault_rate"], a["fault_start"], a["has_fault"],
-                a["output_limit"], a["has_output_limit"], noise, self.noise is not None, a["P"], a["K"], a["Ji"],
-                a["P0"], a["C0"], a["nominal"], out,
-            )
+    def _observe(self, rows: np.ndarray | slice) -> np.ndarray:
+        """:func:`uavgym.kernels.fixed_wing.observe` of copies ``rows`` now, (n, TRUTH_SIZE)."""
+        c, turbulence = self._per_copy, self.turbulence
+        calm = self._no_dryden
+        dryden = (turbulence.state, turbulence.sigma) if turbulence is not None else (calm[0], calm[2])
+        noise = self.sensor_noise.value(self.t, rows) if self.sensor_noise is not None else self._no_noise[rows]
+        out = np.empty((self.t[rows].shape[0], self._kernel.TRUTH_SIZE))
+        arrays = (self.x, self.last_input, self.t, self.reference(), *dryden, c["gust"], self._sines, c["steps"],
+                  c["fault"])
+        with self._quiet():
+            self._kernel.observe_batch(*(a[rows] for a in arrays), noise, out, *self._observe_constants)
         return out
 
-    def measurement(self) -> Measurement:
-        """y = [sat1(chi1 + s), p, q, r] now (class docstring); with the scenario's ``measurement_noise``
-        n = [n1, n2] (:class:`~uavgym.effects.noise.MeasurementNoiseState`, one sample per step),
-        y = [sat1(chi1 + n1 + s), p + n2]."""
-        return Measurement(
-            t=self.t.copy(),
-            y=self._observed()[:, 22:28].copy(),
-            reference=self._reference(self.step_count).copy(),
-            last_input=self.last_input.copy(),
-            first=self.first.copy(),
-        )
+    def _observed(self) -> np.ndarray:
+        """The kernel's rows (N, TRUTH_SIZE) of every copy now (:meth:`_observe`), kept from the last step."""
+        if self._observed_key is not self.t:
+            self._observed_now, self._observed_key = self._observe(slice(None)), self.t
+        elif self._reset_since is not None:
+            self._observed_now = self._observed_now.copy()  # the last step's info holds the old array
+            self._observed_now[self._reset_since] = self._observe(self._reset_since)
+        self._reset_since = None
+        return self._observed_now
+
+    def output(self, rows: np.ndarray | slice) -> np.ndarray:
+        """y = [sat1(chi1 + n1 + s), p + n2] (n, 6) of copies ``rows`` now (class docstring), noise included."""
+        return self._observed()[rows, 22:28].copy()
 
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, 18) from a measurement only (see the env docstring;
@@ -266,25 +236,24 @@ class FixedWingBatch(KeptObservation):
         gamma = 0; u the input held now), chi1_dot a central difference along the plant's x_dot
         (:func:`uavgym.kernels.fixed_wing.observe`).
         """
-        out = self._truth_of(self._observed().copy(), self._reference(self.step_count)[:, 0].copy())
+        out = self._truth_of(self.x, self._observed().copy())
         if rows is None:
             return out
         rows = np.asarray(rows, dtype=int)
         return {k: v[rows] for k, v in out.items()}
 
-    def _truth_of(self, row: np.ndarray, reference: np.ndarray, error: np.ndarray | None = None
-                  ) -> dict[str, np.ndarray]:
-        """The truth dict of the kernel's rows (N, TRUTH_SIZE) (views of ``row``), chi1d (N, 3) and the
-        tracking error chi1 - chi1d (computed here if not given)."""
-        chi1 = row[:, 0:3]
+    def _truth_of(self, x: np.ndarray, row: np.ndarray) -> dict[str, np.ndarray]:
+        """The truth dict of states ``x`` (N, 12) and the kernel's rows (N, TRUTH_SIZE) (views of a copy of ``x``
+        and of ``row``)."""
+        chi1, state = row[:, 0:3], x.copy()
         return {
             "time": self.t.copy(),
-            "state": self.x.copy(),
+            "state": state,
             "chi1": chi1,
-            "chi2": self.x[:, 9:12].copy(),
+            "chi2": state[:, 9:12],
             "output": chi1,
-            "reference": reference,
-            "tracking_error": chi1 - reference if error is None else error,
+            "reference": row[:, 34:37],
+            "tracking_error": row[:, 31:34],
             "airspeed": row[:, 3],
             "gust": row[:, 4:7],
             "fault": row[:, 10:13],
@@ -296,63 +265,36 @@ class FixedWingBatch(KeptObservation):
 
     # ---------------------------------------------------------------- one control period
 
-    def step(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """Apply control moments (N, 3) (N m) for one control period (:func:`uavgym.kernels.fixed_wing.step`).
-
-        :return: reward (N,), termination code (N,) (0 = running, else a key of ``TERMINATION_REASONS``),
-            truncated (N,), and the truth after the step plus ``applied_input`` (the saturated command),
-            ``commanded_input``, ``saturated`` (input at its limit) and ``output_saturated`` (measured
-            attitude at its limit).
-        """
-        command = np.ascontiguousarray(command, dtype=float)
-        n = self.num_envs
-        if command.shape != (n, 3):
-            raise ValueError(f"command must have shape {(n, 3)}, got {command.shape}")
-        a, turbulence = self._kernel_args, self.turbulence
-        step_count = self.step_count + 1
-        t1 = step_count * self.dt
-        reference = self._reference(step_count)
+    def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
+        """One control period through :func:`uavgym.kernels.fixed_wing.step` (saturation, effects, RK4, the
+        Dryden filters moved on, truth, termination code, measurement and observation of the new state); the
+        info adds ``output_saturated`` (the measured attitude at its limit)."""
+        n, c, turbulence = self.num_envs, self._per_copy, self.turbulence
+        reference = self.reference()
         if turbulence is not None:
-            dryden = (turbulence.state, turbulence.period_noise(), turbulence.sigma)
-            dryden_out = np.empty((n, 3, 2))
+            dryden_noise, moved = turbulence.compiled_period()
+            dryden = (turbulence.state, dryden_noise, turbulence.sigma, moved)
         else:
-            dryden, dryden_out = self._no_dryden, self._no_dryden[0]
-        x_new, applied, error, held_next = np.empty((n, 12)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
-        sat_mask, code, effort = np.empty((n, 3), dtype=bool), np.empty(n, dtype=np.int64), np.empty(n)
-        row, obs = np.empty((n, self._kernel.TRUTH_SIZE)), np.empty((n, OBS_SIZE), dtype=np.float32)
-        noise = self.noise.at(step_count) if self.noise is not None else self._no_noise
-        # the per-copy arguments of the kernel (rows split over threads), then its constants
-        copies = (self.x, command, self.t, t1, self._held_wind(), a["gust"], a["sines"], a["steps"], *dryden,
-                  a["fault"], noise, reference, x_new, applied, sat_mask, effort, code, error, held_next, dryden_out,
-                  row, obs)
-        constants = (self.limit, a["duration"], a["step_time"], a["has_step"], turbulence is not None, a["fault_rate"],
-                     a["fault_start"], a["has_fault"], a["output_limit"], a["has_output_limit"], self.noise is not None,
-                     self.spec.input_low, self.spec.input_high, OBS_SCALE, FINE_SCALE, ENVELOPE, a["P"], a["K"],
-                     a["Ji"], a["P0"], a["C0"], a["nominal"], self._dryden_filter, self.dt, self.substeps)
+            dryden = self._no_dryden
+        x_new, applied, sat_mask = np.empty((n, 12)), np.empty((n, 3)), np.empty((n, 3), dtype=bool)
+        code, row = np.empty(n, dtype=np.int64), np.empty((n, self._kernel.TRUTH_SIZE))
+        obs = np.empty((n, OBS_SIZE), dtype=np.float32)
+        noise = self.sensor_noise.at(self.step_count) if self.sensor_noise is not None else self._no_noise
+        with self._quiet():
+            self.run_kernel(
+                self._kernel.step,
+                (self.x, command, t0, self.t, c["gust"], self._sines, c["steps"], *dryden[:3], c["fault"], noise,
+                 reference, x_new, applied, sat_mask, code, dryden[3], row, obs),
+                self._step_constants,
+            )
+        self._observed_now, self._observed_key, self._reset_since = row, self.t, None
+        info = self._truth_of(x_new, row)
+        return Period(x_new, applied, sat_mask, code, info, obs, {"output_saturated": row[:, 28:31] > 0.5})
 
-        def run(rows: slice) -> None:
-            self._kernel.step(*(v[rows] for v in copies), *constants)
-
-        with _quiet():
-            if self.threads > 1:
-                kernels.for_row_chunks(run, n, self.threads)
-            else:
-                self._kernel.step(*copies, *constants)
-        if turbulence is not None:
-            turbulence.take_period(dryden_out)
-        self.step_count = step_count
-        self.t = t1
-        self.x = x_new
-        self.last_input = applied
-        self.first = np.zeros(n, dtype=bool)
-        self._held_now, self._observed_now, self._reference_now, self._now_key = held_next, row, reference, t1
-        self._keep_observation(obs)
-        truncated = step_count >= self.scenario.num_steps
-        reward = self.reward_weights(error, effort, sat_mask, code)
-        info = self._truth_of(row, reference[:, 0].copy(), error)
-        info.update(applied_input=applied.copy(), commanded_input=command.copy(), saturated=sat_mask,
-                    output_saturated=row[:, 28:31] > 0.5)
-        return reward, code, truncated, info
+    def _quiet(self) -> contextlib.AbstractContextManager:
+        """numpy's floating-point warnings off where the kernels run as Python: a diverging copy gives inf and
+        nan there, as it does compiled."""
+        return _AS_COMPILED if self.use_kernel and kernels.enabled() else np.errstate(all="ignore")
 
 
 class FixedWingAttitudeEnv(BatchEnv):
@@ -428,17 +370,13 @@ class FixedWingAttitudeEnv(BatchEnv):
     else raises a ValueError naming it, before the env changes).
     """
 
-    termination_reasons = TERMINATION_REASONS
+    batch_type = FixedWingBatch
     headline_metric = "rmse_rad"
     """The :meth:`episode_metrics` key the learned-vs-model-based comparison is about: attitude RMSE over alpha, beta, mu (paper 001's comparison)."""
-    default_reward = DEFAULT_REWARD
 
     def __init__(self, scenario: str | FixedWingScenario = "paper", reward: TrackingReward | None = None,
                  render_mode: str | None = None) -> None:
-        self._check_render_mode(render_mode)
-        self.scenario = get_scenario(scenario)
-        self.params = self.scenario.params
-        self._use_batch(FixedWingBatch(self.scenario, 1, self._reward(reward)))
+        super().__init__(get_scenario(scenario), reward, render_mode)
 
     def _scene(self, truth: Mapping[str, Any], last_input: np.ndarray) -> Scene:
         """The aircraft at its Euler attitude; in orange the attitude with the tracking error removed to

@@ -9,7 +9,7 @@ this module adds, per copy: the effects at a time (the 1-cosine gust, d2's sinus
 fault, one period of the Dryden filters), the RK4 over one control period (the arithmetic of
 :func:`uavgym.integrators.integrate_zoh`, with the 1-cosine gust and d2 at each stage's time and the Dryden gust
 held), the truth and the measurement, the termination code and the observation
-(:meth:`uavgym.envs.fixed_wing.FixedWingBatch.step` says what each is).
+(:class:`uavgym.envs.fixed_wing.FixedWingBatch` says what each is).
 
 Every function is made by :func:`uavgym.kernels.njit`: compiled with kernels on, the very same functions run
 as Python with kernels off (``UAVGYM_NUMBA=0`` or no numba), so there is one path and one source. The
@@ -70,7 +70,7 @@ _f1_terms = njit(model.f1_terms)
 _aero_moment_terms = njit(model.aero_moment_terms)
 _f2_terms = njit(model.f2_terms)
 
-TRUTH_SIZE = 31
+TRUTH_SIZE = 37
 """Length of one copy's row written by :func:`observe`."""
 
 RATE_STEP = 1e-6
@@ -96,8 +96,8 @@ def derivatives(x, row, moment, m_row, E, P, K, Ji, out, out_row):
 
 
 @njit
-def gust_at(s, i, held, gust, duration, E):
-    """The body-axis gust ``E[0]`` (m/s) of copy ``i`` at time ``s`` (s): the held Dryden gust ``held[i]`` plus
+def gust_at(s, i, wind, gust, duration, E):
+    """The body-axis gust ``E[0]`` (m/s) of copy ``i`` at time ``s`` (s): the held Dryden gust ``wind`` (3,) plus
     the 1-cosine gust A (1 - cos(2 pi (s - t0) / T)) / 2 inside it (``gust[i]`` = (A_u, A_v, A_w, t0), T =
     ``duration``, none when ``duration`` <= 0; :class:`uavgym.effects.turbulence.DiscreteGust`)."""
     shape = 0.0
@@ -106,7 +106,7 @@ def gust_at(s, i, held, gust, duration, E):
         if z >= 0.0 and z <= 1.0:
             shape = 0.5 * (1.0 - math.cos(2.0 * np.pi * z))
     for k in range(3):
-        E[0, k] = held[i, k] + gust[i, k] * shape if duration > 0.0 else held[i, k]
+        E[0, k] = wind[k] + gust[i, k] * shape if duration > 0.0 else wind[k]
 
 
 @njit
@@ -125,23 +125,24 @@ def d2_at(s, i, sines, steps, step_time, has_step, E):
 
 
 @njit
-def integrate(x, i, moment, held, gust, duration, sines, steps, step_time, has_step, t0, period, substeps, P, K,
+def integrate(x, i, moment, wind, gust, duration, sines, steps, step_time, has_step, t0, period, substeps, P, K,
               Ji, out, W, E):
     """Copy ``i`` over one control period: ``substeps`` RK4 steps from ``x[i]`` at time ``t0`` (s) with
-    ``moment[i]`` held (:func:`uavgym.integrators.integrate_zoh`'s arithmetic; the effects of
-    :func:`gust_at` and :func:`d2_at` at each stage's time), into ``out[i]``; ``W`` scratch (6, 12)."""
+    ``moment[i]`` and the Dryden gust ``wind`` (3,) held (:func:`uavgym.integrators.integrate_zoh`'s
+    arithmetic; the effects of :func:`gust_at` and :func:`d2_at` at each stage's time), into ``out[i]``; ``W``
+    scratch (6, 12)."""
     h = period / substeps
     sixth = h / 6.0
     for c in range(12):
         W[0, c] = x[i, c]
     for step in range(substeps):
         tau = step * h
-        gust_at(t0 + tau, i, held, gust, duration, E)
+        gust_at(t0 + tau, i, wind, gust, duration, E)
         d2_at(t0 + tau, i, sines, steps, step_time, has_step, E)
         derivatives(W, 0, moment, i, E, P, K, Ji, W, 2)
         for c in range(12):
             W[1, c] = W[0, c] + 0.5 * h * W[2, c]
-        gust_at(t0 + (tau + 0.5 * h), i, held, gust, duration, E)
+        gust_at(t0 + (tau + 0.5 * h), i, wind, gust, duration, E)
         d2_at(t0 + (tau + 0.5 * h), i, sines, steps, step_time, has_step, E)
         derivatives(W, 1, moment, i, E, P, K, Ji, W, 3)
         for c in range(12):
@@ -149,7 +150,7 @@ def integrate(x, i, moment, held, gust, duration, sines, steps, step_time, has_s
         derivatives(W, 1, moment, i, E, P, K, Ji, W, 4)
         for c in range(12):
             W[1, c] = W[0, c] + h * W[4, c]
-        gust_at(t0 + (tau + h), i, held, gust, duration, E)
+        gust_at(t0 + (tau + h), i, wind, gust, duration, E)
         d2_at(t0 + (tau + h), i, sines, steps, step_time, has_step, E)
         derivatives(W, 1, moment, i, E, P, K, Ji, W, 5)
         for c in range(12):
@@ -169,11 +170,12 @@ def dryden_period(i, state, noise, Phi, chol, out):
 
 
 @njit
-def dryden_gust(i, state, sigma, C, out):
-    """The gust ``out[i]`` (3,) (m/s) of copy ``i``'s Dryden filter states (N, 3, 2):
-    ``sigma[i, a] (C[a] . state[i, a])``."""
+def dryden_gust(i, has_turbulence, state, sigma, C, wind):
+    """The Dryden gust ``wind`` (3,) (m/s) of copy ``i``'s filter states (N, 3, 2), ``sigma[i, a] (C[a] .
+    state[i, a])`` (:meth:`uavgym.effects.turbulence.DrydenTurbulenceState.value`); zeros without
+    ``has_turbulence``."""
     for a in range(3):
-        out[i, a] = sigma[i, a] * (C[a, 0] * state[i, a, 0] + C[a, 1] * state[i, a, 1])
+        wind[a] = sigma[i, a] * (C[a, 0] * state[i, a, 0] + C[a, 1] * state[i, a, 1]) if has_turbulence else 0.0
 
 
 @njit
@@ -191,25 +193,27 @@ def _attitude(x, row, E):
 
 
 @njit
-def observe(x, i, u, t, held, gust, duration, sines, steps, step_time, has_step, fault, fault_rate, fault_start,
-            has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0, nominal, W, E, out):
-    """Truth and measurement of copy ``i`` at time ``t`` (s), state ``x[i]``, input ``u[i]`` held (its
+def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time, has_step, fault, fault_rate,
+            fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0, nominal, W, E,
+            out):
+    """Truth and measurement of copy ``i`` at time ``t`` (s), state ``x[i]``, input ``u[i]`` held, reference
+    chi1d = ``reference[i, 0]`` (its
     :meth:`~uavgym.envs.fixed_wing.FixedWingBatch.truth` and
     :meth:`~uavgym.envs.fixed_wing.FixedWingBatch.measurement`).
 
-    ``held[i]`` the Dryden gust held now; ``fault[i]`` (3,) the erf fault's amplitudes,
+    ``wind`` (3,) the Dryden gust held now; ``fault[i]`` (3,) the erf fault's amplitudes,
     s_k = A_k erf(k_k max(t - t0, 0)) (:class:`uavgym.effects.faults.ErfSensorFault`); ``noise[i]`` (6,) the
     measurement noise now; ``P0``, ``C0`` and ``nominal`` = (V_0, rho_0, T_0): the controllers' model
     (:class:`~uavgym.plants.fixed_wing_model.FixedWingModel`); ``W`` scratch (6, 12). Writes ``out[i]``
     (:data:`TRUTH_SIZE`,): chi1 (3), airspeed, gust (3), d2 injected (3), fault s (3), measured attitude
-    sat1(chi1 + s) (3), d1 (3), lumped d2 (3), y = [sat1(chi1 + n1 + s), chi2 + n2] (6), and 1.0 where
-    chi1 + s is at its output limit (3), else 0.0.
+    sat1(chi1 + s) (3), d1 (3), lumped d2 (3), y = [sat1(chi1 + n1 + s), chi2 + n2] (6), 1.0 where
+    chi1 + s is at its output limit (3), else 0.0, the tracking error chi1 - chi1d (3) and chi1d (3).
 
     The lumped disturbances: d1 = chi1_dot - f1_0(chi1) - g1(chi1) chi2 and
     d2 = chi2_dot - f2_0(chi1, chi2) - g2 u, chi1_dot the central difference of chi1 along x_dot over
     +-:data:`RATE_STEP` (the gust at t +- h, the Dryden gust held).
     """
-    gust_at(t, i, held, gust, duration, E)
+    gust_at(t, i, wind, gust, duration, E)
     d2_at(t, i, sines, steps, step_time, has_step, E)
     for k in range(3):
         out[i, 4 + k], out[i, 7 + k] = E[0, k], E[1, k]
@@ -221,9 +225,9 @@ def observe(x, i, u, t, held, gust, duration, sines, steps, step_time, has_step,
     for c in range(12):
         W[1, c] = x[i, c] + h * W[0, c]
         W[2, c] = x[i, c] - h * W[0, c]
-    gust_at(t + h, i, held, gust, duration, E)
+    gust_at(t + h, i, wind, gust, duration, E)
     ahead = _attitude(W, 1, E)
-    gust_at(t - h, i, held, gust, duration, E)
+    gust_at(t - h, i, wind, gust, duration, E)
     behind = _attitude(W, 2, E)
     pr, qr, rr = x[i, 9], x[i, 10], x[i, 11]
     f1 = _f1_terms(alpha, beta, mu, nominal[0], nominal[1], nominal[2], 0.0, P0)
@@ -241,6 +245,8 @@ def observe(x, i, u, t, held, gust, duration, sines, steps, step_time, has_step,
         seen = out[i, k] + s
         out[i, 13 + k] = clip(seen, output_limit[k]) if has_output_limit else seen
         out[i, 28 + k] = 1.0 if has_output_limit and abs(seen) >= output_limit[k] else 0.0
+        out[i, 31 + k] = out[i, k] - reference[i, 0, k]
+        out[i, 34 + k] = reference[i, 0, k]
         out[i, 16 + k] = (_wrap(ahead[k] - behind[k]) / (2 * h) - f1[k]) - g1chi2[k]
         out[i, 19 + k] = (W[0, 9 + k] - f2[k]) - g2u[k]
         if has_noise:
@@ -253,15 +259,18 @@ def observe(x, i, u, t, held, gust, duration, sines, steps, step_time, has_step,
 
 
 @njit
-def observe_batch(x, u, t, held, gust, duration, sines, steps, step_time, has_step, fault, fault_rate,
-                  fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0,
-                  nominal, out):
-    """:func:`observe` of every copy (per-copy arrays with a leading N) into ``out`` (N, :data:`TRUTH_SIZE`)."""
-    W, E = np.empty((6, 12)), np.empty((2, 3))
+def observe_batch(x, u, t, reference, dryden_state, dryden_sigma, gust, sines, steps, fault, noise, out, duration,
+                  step_time, has_step, has_turbulence, fault_rate, fault_start, has_fault, output_limit,
+                  has_output_limit, has_noise, P, K, Ji, P0, C0, nominal, dryden_output):
+    """:func:`observe` of every copy into ``out`` (N, :data:`TRUTH_SIZE`), the Dryden gust held now from the
+    filter states (:func:`dryden_gust`, ``dryden_output`` = C): the per-copy arrays (leading N) first, then the
+    constants."""
+    W, E, wind = np.empty((6, 12)), np.empty((2, 3)), np.empty(3)
     for i in range(x.shape[0]):
-        observe(x, i, u, t[i], held, gust, duration, sines, steps, step_time, has_step, fault, fault_rate,
-                fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0, nominal,
-                W, E, out)
+        dryden_gust(i, has_turbulence, dryden_state, dryden_sigma, dryden_output, wind)
+        observe(x, i, u, t[i], reference, wind, gust, duration, sines, steps, step_time, has_step, fault,
+                fault_rate, fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0,
+                nominal, W, E, out)
 
 
 @njit
@@ -289,39 +298,35 @@ def observation_batch(y, reference, last_input, input_low, input_high, obs_scale
 
 
 @njit
-def step(x, command, t0, t1, held, gust, sines, steps, dryden_state, dryden_noise, dryden_sigma, fault, noise,
-         reference, x_out, applied, saturated, effort, code, error, held_out, dryden_out, truth, obs, limit, duration,
-         step_time, has_step, has_turbulence, fault_rate, fault_start, has_fault, output_limit, has_output_limit,
-         has_noise, input_low, input_high, obs_scale, fine_scale, envelope, P, K, Ji, P0, C0, nominal, dryden_filter,
-         period, substeps):
-    """One control period of every copy, as :meth:`uavgym.envs.fixed_wing.FixedWingBatch.step` describes it.
+def step(x, command, t0, t1, gust, sines, steps, dryden_state, dryden_noise, dryden_sigma, fault, noise, reference,
+         x_out, applied, saturated, code, dryden_out, truth, obs, limit, duration, step_time, has_step, has_turbulence,
+         fault_rate, fault_start, has_fault, output_limit, has_output_limit, has_noise, P, K, Ji, P0, C0, nominal,
+         input_low, input_high, obs_scale, fine_scale, envelope, dryden_filter, period, substeps):
+    """One control period of every copy, as :meth:`uavgym.envs.fixed_wing.FixedWingBatch.period` describes it.
 
     Per copy: the command (N, 3) saturated at ``limit`` (3,) and held; :func:`integrate` from the times
-    ``t0`` (N,) with the Dryden gust ``held`` (N, 3); the Dryden filters (``dryden_state`` (N, 3, 2), this
-    period's noise ``dryden_noise`` (N, 3, 2), ``dryden_sigma`` (N, 3)) moved one period on (with
-    ``has_turbulence``: into ``dryden_out``, their new gust into ``held_out``; else ``held_out`` = 0); then at
-    the times ``t1`` (N,) :func:`observe` into ``truth`` (N, :data:`TRUTH_SIZE`), the tracking error against
-    ``reference`` (N, 3, 3), the termination code (0 running, 1 non-finite, 2 |alpha| or |beta| beyond
-    ``envelope[0]``, 3 airspeed below ``envelope[1]``, 4 a body rate beyond ``envelope[2]``, 5 |mu| beyond
-    ``envelope[3]``), the effort mean((u / limit)^2) and :func:`observation` of the measurement into ``obs``.
-    The per-copy arrays (leading N) come first, then the constants; ``dryden_filter`` = (Phi, chol(Q_d), C)
-    of :meth:`uavgym.effects.turbulence.DrydenTurbulence.discrete`.
+    ``t0`` (N,) with the Dryden gust of the filter states ``dryden_state`` (N, 3, 2) held (:func:`dryden_gust`,
+    sigma ``dryden_sigma`` (N, 3)); with ``has_turbulence`` the filters moved one period on by this period's
+    noise ``dryden_noise`` (N, 3, 2) into ``dryden_out``; then at the times ``t1`` (N,), with the new Dryden
+    gust and the reference ``reference`` (N, 3, 3), :func:`observe` into ``truth`` (N, :data:`TRUTH_SIZE`), the
+    termination code (0 running, 1 non-finite, 2 |alpha| or |beta| beyond ``envelope[0]``, 3 airspeed below
+    ``envelope[1]``, 4 a body rate beyond ``envelope[2]``, 5 |mu| beyond ``envelope[3]``) and
+    :func:`observation` of the measurement into ``obs``. The per-copy arrays (leading N) come first, then the constants;
+    ``dryden_filter`` = (Phi, chol(Q_d), C) of :meth:`uavgym.effects.turbulence.DrydenTurbulence.discrete`.
     """
-    W, E = np.empty((6, 12)), np.empty((2, 3))
+    W, E, wind = np.empty((6, 12)), np.empty((2, 3)), np.empty(3)
     Phi, chol, C = dryden_filter
     for i in range(x.shape[0]):
         for k in range(3):
             applied[i, k] = clip(command[i, k], limit[k])
             saturated[i, k] = abs(command[i, k]) >= limit[k]
-        integrate(x, i, applied, held, gust, duration, sines, steps, step_time, has_step, t0[i], period, substeps,
+        dryden_gust(i, has_turbulence, dryden_state, dryden_sigma, C, wind)
+        integrate(x, i, applied, wind, gust, duration, sines, steps, step_time, has_step, t0[i], period, substeps,
                   P, K, Ji, x_out, W, E)
         if has_turbulence:
             dryden_period(i, dryden_state, dryden_noise, Phi, chol, dryden_out)
-            dryden_gust(i, dryden_out, dryden_sigma, C, held_out)
-        else:
-            for k in range(3):
-                held_out[i, k] = 0.0
-        observe(x_out, i, applied, t1[i], held_out, gust, duration, sines, steps, step_time, has_step, fault,
+        dryden_gust(i, has_turbulence, dryden_out, dryden_sigma, C, wind)
+        observe(x_out, i, applied, t1[i], reference, wind, gust, duration, sines, steps, step_time, has_step, fault,
                 fault_rate, fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0,
                 C0, nominal, W, E, truth)
         finite = True
@@ -341,10 +346,4 @@ def step(x, command, t0, t1, held, gust, sines, steps, dryden_state, dryden_nois
             code[i] = 5
         else:
             code[i] = 0
-        total = 0.0
-        for k in range(3):
-            n = applied[i, k] / limit[k]
-            total = total + n * n
-            error[i, k] = truth[i, k] - reference[i, 0, k]
-        effort[i] = total / 3
         observation(truth, i, 22, reference, applied, input_low, input_high, obs_scale, fine_scale, obs)

@@ -63,7 +63,8 @@ class FixedWingScenario:
 
     :param name: registry key
     :param description: one line for docs and tables
-    :param params: the airframe (plant and nominal model alike)
+    :param plant: the airframe (plant and nominal model alike; :attr:`mass_factor` and :attr:`inertia_factor`
+        change the simulated one)
     :param reference: chi1d(t) (rad)
     :param initial_attitude: chi1(0) = [alpha, beta, mu] (rad); chi2(0) = 0, V(0) = the trim airspeed,
         gamma(0) = 0, at the trim altitude
@@ -79,9 +80,9 @@ class FixedWingScenario:
     :param steady_state_from: start of the window of the steady-state metrics (s)
     :param convergence_band: |error| band (rad) of the convergence-time metric. Ours: 1 deg, twice the
         fault amplitude (the fault cannot be told from the attitude, so a tighter band measures the fault)
-    :param mass_factor: the simulated airframe's mass is ``params.mass`` times this (its engine's maximum
-        thrust kept); the controllers keep ``params`` (model mismatch)
-    :param inertia_factor: the simulated airframe's inertia tensor is ``params.inertia`` times this
+    :param mass_factor: the simulated airframe's mass is ``plant.mass`` times this (its engine's maximum
+        thrust kept); the controllers keep ``plant`` (model mismatch)
+    :param inertia_factor: the simulated airframe's inertia tensor is ``plant.inertia`` times this
     :param measurement_noise: standard deviation of white Gaussian noise on each measured output
         [alpha, beta, mu (rad), p, q, r (rad/s)], added to the true values (the attitude's before the fault
         and the output saturation), or None for exact sensors
@@ -90,7 +91,7 @@ class FixedWingScenario:
 
     name: str
     description: str
-    params: FixedWingParams = FixedWingParams()
+    plant: FixedWingParams = FixedWingParams()
     reference: ErfReference = ErfReference(amplitude=_deg(1.0, 10.0, 15.0), rate=(0.5, 0.4, 0.5))
     initial_attitude: tuple[float, float, float] = _deg(2.0, 0.0, 0.0)
     initial_spread: tuple[float, float, float] | None = None
@@ -110,6 +111,8 @@ class FixedWingScenario:
     step_disturbance: StepDisturbance | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.plant, FixedWingParams):
+            raise TypeError(f"plant must be a FixedWingParams, got {type(self.plant).__name__}")
         require_positive("duration (s)", self.duration)
         require_positive("control_period (s)", self.control_period)
         require_positive("physics_step (s)", self.physics_step)
@@ -143,17 +146,17 @@ class FixedWingScenario:
         return int(round(self.duration / self.control_period))
 
     def simulated_params(self) -> FixedWingParams:
-        """The airframe as simulated: ``params`` with mass and inertia times their factors (the maximum thrust
+        """The airframe as simulated: ``plant`` with mass and inertia times their factors (the maximum thrust
         T_max = thrust_to_weight m g kept, so the thrust-to-weight ratio is divided by ``mass_factor``)."""
         if self.mass_factor == 1.0 and self.inertia_factor == 1.0:
-            return self.params
-        p = self.params
+            return self.plant
+        p = self.plant
         return replace(p, mass=p.mass * self.mass_factor, inertia=tuple(j * self.inertia_factor for j in p.inertia),
                        thrust_to_weight=p.thrust_to_weight / self.mass_factor)
 
     def model(self) -> FixedWingModel:
         """What the controllers are told: the nominal model at trim and the output limits."""
-        return FixedWingModel.nominal(self.params, self.output_limit)
+        return FixedWingModel.nominal(self.plant, self.output_limit)
 
     def sample_initial_attitude(self, rng: np.random.Generator) -> np.ndarray:
         """One copy's chi1(0), shape (3,)."""

@@ -4,7 +4,6 @@
   batch (autoreset modes, per-copy seeding, batched infos);
 - :class:`~uavgym.vector.base.PlantVectorEnv`: the vector env of any plant with a single env over a batch
   of one; :mod:`uavgym.vector.plant` is the ``vector_entry_point`` every plain id registers with it;
-- :class:`~uavgym.vector.fixed_wing.FixedWingAttitudeVectorEnv`: ``uavgym/FixedWingAttitude-v0``;
 - :class:`~uavgym.vector.residual.ResidualVectorEnv`: the residual wrapper's semantics on a vector env, with
   one batch-first expert for all copies;
 - :class:`uavgym.vector.sb3.SB3VecEnv` (import it from there; it imports stable-baselines3): the adapter
@@ -14,12 +13,10 @@
 """
 
 from uavgym.vector.base import BatchVectorEnv, PlantVectorEnv, vector_env_class
-from uavgym.vector.fixed_wing import FixedWingAttitudeVectorEnv
 from uavgym.vector.residual import ResidualVectorEnv, make_residual_vector_env
 
 __all__ = [
     "BatchVectorEnv",
-    "FixedWingAttitudeVectorEnv",
     "PlantVectorEnv",
     "ResidualVectorEnv",
     "make_residual_vector_env",
