@@ -20,44 +20,14 @@ saturation is :func:`uavgym.kernels.scalar.clip`.
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
-from pathlib import Path
 
 import numpy as np
 
-from uavgym import kernels
-from uavgym.kernels import njit, scalar
+from uavgym.kernels import njit
 from uavgym.kernels.scalar import clip
 from uavgym.plants import fixed_wing as plant
 from uavgym.plants import fixed_wing_model as model
-
-
-def _stamp_cache_with_the_sources_it_calls() -> None:
-    """Make numba's on-disk cache of this module's kernels go stale when the source of a function they call in
-    another file changes (the plant, the model, :mod:`uavgym.kernels.scalar`), not only when this file does:
-    numba stamps a cached function with its own file only, and a cached kernel carries the compiled code of
-    the functions it calls."""
-    from numba.core.caching import CacheImpl, InTreeCacheLocator
-
-    here = os.path.abspath(__file__)
-    sources = tuple(os.path.abspath(f) for f in (__file__, plant.__file__, model.__file__, scalar.__file__))
-
-    class PlantStampedLocator(InTreeCacheLocator):
-        def get_source_stamp(self):
-            return tuple(hashlib.sha256(Path(path).read_bytes()).hexdigest() for path in sources)
-
-        @classmethod
-        def from_function(cls, py_func, py_file):
-            return super().from_function(py_func, py_file) if os.path.abspath(py_file) == here else None
-
-    if not any(c.__name__ == PlantStampedLocator.__name__ for c in CacheImpl._locator_classes):
-        CacheImpl._locator_classes.insert(0, PlantStampedLocator)
-
-
-if kernels.enabled():
-    _stamp_cache_with_the_sources_it_calls()
 
 
 _relative_wind = njit(plant.relative_wind)
