@@ -137,6 +137,8 @@ class PlantBatch(KeptObservation, ABC):
         self._reference_now: np.ndarray | None = None
         self._reference_key: np.ndarray | None = None
         self._draws_nothing: bool | None = None
+        self._reset_reference: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (t, rows, reference)
+        self._fixed_draw: tuple[tuple[str, np.ndarray], ...] = ()  # (name, the one draw's value) per drawn array
         self.setup()
         self.last_input = np.tile(self.input_rest, (n, 1))
         self.keeps_observation = self.noise is None
@@ -167,20 +169,21 @@ class PlantBatch(KeptObservation, ABC):
     def draw(self, rngs: Sequence[np.random.Generator], rows: np.ndarray) -> None:
         """:meth:`draw_copy` of each copy ``rows[j]`` from ``rngs[j]``. A scenario whose draws take no random
         number (found on the first reset by drawing from a generator and checking that its state did not move)
-        sets every copy from one draw, without a loop: the same values."""
+        sets every copy from the values of that one draw, kept, without a loop or a new draw: the same values
+        (a draw that takes no random number is a function of the scenario alone)."""
         if self._draws_nothing is None:
             probe = np.random.default_rng(0)
             before = probe.bit_generator.state
             self.draw_copy(probe, rows[0])
             self._draws_nothing = probe.bit_generator.state == before
+            if self._draws_nothing:
+                self._fixed_draw = tuple((name, getattr(self, name)[rows[0]].copy()) for name in self.drawn)
         if not self._draws_nothing:
             for rng, row in zip(rngs, rows):
                 self.draw_copy(rng, row)
             return
-        self.draw_copy(rngs[0], rows[0])
-        for name in self.drawn:
-            values = getattr(self, name)
-            values[rows] = values[rows[0]]
+        for name, value in self._fixed_draw:
+            getattr(self, name)[rows] = value
 
     def disturbance_value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """The applied disturbance (N, m_d) at the copies' times ``t`` (of copies ``rows`` only, ``t`` their
@@ -252,6 +255,9 @@ class PlantBatch(KeptObservation, ABC):
             rows = np.asarray(rows, dtype=int)
         if self._reference_key is not self.t:
             if rows is not None:
+                kept = self._reset_reference
+                if kept is not None and kept[0] is self.t and np.array_equal(kept[1], rows):
+                    return kept[2].copy()  # the last reset's copies, whose reference it evaluated
                 return self.reference_rows(rows)
             self._reference_now = self.reference_rows(slice(None))
             self._reference_key = self.t
@@ -282,15 +288,21 @@ class PlantBatch(KeptObservation, ABC):
         self.last_input = self.last_input.copy()  # the last step's info holds the old array
         self.last_input[rows] = self.input_rest
         self.first[rows] = True
-        if self._reference_key is self.t:  # refresh the kept reference and observation of the reset copies only
-            self._reference_now[rows] = self.reference_rows(rows)
-        if self._obs_key is self.t and rows.size:
-            self._obs_now = self._obs_now.copy()  # the last step returned the old array
-            exact = Measurement(
-                t=self.t[rows], y=self.output(rows), reference=self.reference_rows(rows),
-                last_input=self.last_input[rows], first=self.first[rows],
-            )
-            self._obs_now[rows] = self.observation(exact)
+        self._reset_reference = None
+        if self._reference_key is self.t or self._obs_key is self.t:
+            # refresh the kept reference and observation of the reset copies only; their reference is kept
+            # until the next step for their truth (reference(rows))
+            reference = self.reference_rows(rows)
+            self._reset_reference = (self.t, rows.copy(), reference)
+            if self._reference_key is self.t:
+                self._reference_now[rows] = reference
+            if self._obs_key is self.t:
+                self._obs_now = self._obs_now.copy()  # the last step returned the old array
+                exact = Measurement(
+                    t=self.t[rows], y=self.output(rows), reference=reference, last_input=self.last_input[rows],
+                    first=self.first[rows],
+                )
+                self._obs_now[rows] = self.observation(exact)
 
     def step(self, command: np.ndarray) -> BatchStep:
         """One control period of every copy for physical input commands (N, m)."""

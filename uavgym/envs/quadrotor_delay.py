@@ -105,10 +105,11 @@ class DelayBatch(PlantBatch):
         self.y = self.y.copy()  # the measurement line returned the old array
         self.y[rows] = self.x[rows]
 
-    def _held_disturbance(self, t: np.ndarray) -> np.ndarray:
-        """True w (N, m) held over the period that starts at ``t`` (input units; acceleration for (35))."""
-        w = np.zeros((self.num_envs, self.scenario.channels))
-        return w if self.disturbance is None else w + self.disturbance.value(t)
+    def _held_disturbance(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """True w (N, m) held over the period that starts at ``t`` (input units; acceleration for (35)); of
+        copies ``rows`` only, ``t`` their times, if given."""
+        w = np.zeros((t.shape[0], self.scenario.channels))
+        return w if self.disturbance is None else w + self.disturbance.value(t, rows)
 
     def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
         """r and its first two derivatives, (n, 3, m)."""
@@ -133,7 +134,7 @@ class DelayBatch(PlantBatch):
         out = x[:, self.position_index]
         return {
             "time": self.t[r].copy(), "state": x.copy(), "output": out, "reference": ref.copy(), "tracking_error": out - ref,
-            "disturbance": self._held_disturbance(self.t)[r],
+            "disturbance": self._held_disturbance(self.t[r], None if rows is None else r),
         }
 
     def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
