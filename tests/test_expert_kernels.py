@@ -97,6 +97,37 @@ def assert_same_state(a, b, what):
         assert_close(sa[key], sb[key], f"{what}: {key}")
 
 
+def fly_with_resets(env_id, scenario, make_pair, check, n=5, steps=120):
+    """N copies on a vector env with 37-step episodes: autoresets (``first``), ``reset(mask)`` of some copies
+    (twice in a row at steps 15 and 16, again at 50) and a ``reset()`` of all at 80. The compiled and numpy
+    experts (``make_pair(spec, n)``) see the same measurements; ``check(compiled, reference, u, u_ref, k)``
+    compares their inputs and states at every step. The numpy expert's input plus a kick flies the plant, so
+    copies leave the reference and terminate now and then; returns how many copies started over."""
+    envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario,
+                        max_episode_steps=37)
+    spec = envs.unwrapped.control_spec
+    compiled, reference = make_pair(spec, n)
+    rng = np.random.default_rng(1)
+    envs.reset(seed=11)
+    firsts = 0
+    for k in range(steps):
+        if k in (15, 16, 50):
+            mask = rng.uniform(size=n) < 0.5
+            mask[k % n] = True
+            compiled.reset(mask=mask)
+            reference.reset(mask=mask)
+        if k == 80:
+            compiled.reset()
+            reference.reset()
+        m = envs.unwrapped.measurement
+        firsts += int(np.count_nonzero(m.first))
+        u_ref = reference.act(m)
+        check(compiled, reference, compiled.act(m), u_ref, k)
+        a = np.clip(spec.normalize(u_ref) + rng.normal(0.0, 0.3, u_ref.shape), -1, 1).astype(np.float32)
+        envs.step(a)
+    return firsts
+
+
 def test_the_python_source_of_the_kernel_is_what_runs_without_numba():
     """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
     out = []
@@ -128,38 +159,14 @@ def test_rollout_matches_numpy(cls, scenario):
 @pytest.mark.parametrize("cls", CONTROLLERS, ids=lambda c: c.__name__)
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
 def test_batch_with_resets_matches_numpy(cls, scenario):
-    """N copies on a vector env with short episodes: autoresets (``first``), ``reset(mask)`` of some copies,
-    a repeated start, and a second ``reset()`` of all; the compiled and numpy experts see the same
-    measurements and give the same inputs and internal states at every step."""
-    n, steps = 5, 120
-    envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario,
-                        max_episode_steps=37)
-    spec = envs.unwrapped.control_spec
-    compiled, reference = pair(cls, spec, n)
-    rng = np.random.default_rng(1)
-    envs.reset(seed=11)
-    firsts = masked = 0
-    for k in range(steps):
-        if k in (15, 16, 50):  # some copies restart from outside (twice in a row at 15 and 16)
-            mask = rng.uniform(size=n) < 0.5
-            mask[k % n] = True
-            compiled.reset(mask=mask)
-            reference.reset(mask=mask)
-            masked += 1
-        if k == 80:
-            compiled.reset()
-            reference.reset()
-        m = envs.unwrapped.measurement
-        firsts += int(np.count_nonzero(m.first))
-        u_ref = reference.act(m)
-        u = compiled.act(m)
+    """Autoresets, masked resets and a reset of all (:func:`fly_with_resets`): the compiled and numpy experts
+    give the same inputs, disturbance estimates and internal states at every step."""
+    def check(compiled, reference, u, u_ref, k):
         assert_close(u, u_ref, f"{cls.__name__} on {scenario}, step {k}: input")
         assert_close(compiled.disturbance_estimate, reference.disturbance_estimate, f"step {k}: d_hat")
         assert_same_state(compiled, reference, f"{cls.__name__} on {scenario}, step {k}")
-        # fly the numpy expert's input plus a kick, so copies leave the reference and terminate now and then
-        a = np.clip(spec.normalize(u_ref) + rng.normal(0.0, 0.3, u_ref.shape), -1, 1).astype(np.float32)
-        envs.step(a)
-    assert firsts > n and masked == 3  # autoresets did happen
+
+    assert fly_with_resets(ENV_ID, scenario, lambda spec, n: pair(cls, spec, n), check) > 5
 
 
 def test_zero_measurement_edge_cases_match_numpy():
@@ -380,35 +387,17 @@ def test_fixed_wing_python_source_of_the_kernel_is_what_runs_without_numba():
 @pytest.mark.parametrize("variant", sorted(FW_VARIANTS))
 @pytest.mark.parametrize("scenario", ["paper", "randomized"])
 def test_fixed_wing_batch_with_resets_matches_numpy(variant, scenario):
-    """N copies on a vector env with short episodes: autoresets (``first``), ``reset(mask)`` of some copies
-    (twice in a row), a ``reset()`` of all; inputs and every internal state agree at every step."""
-    n, steps = 5, 120
-    envs = gym.make_vec(FW_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario,
-                        max_episode_steps=37)
-    spec = envs.unwrapped.control_spec
-    compiled = ObserverBackstepping(spec, n, **FW_VARIANTS[variant])
-    reference = NumpyObserverBackstepping(spec, n, **FW_VARIANTS[variant])
-    rng = np.random.default_rng(1)
-    envs.reset(seed=11)
-    firsts = 0
-    for k in range(steps):
-        if k in (15, 16, 50):
-            mask = rng.uniform(size=n) < 0.5
-            mask[k % n] = True
-            compiled.reset(mask=mask)
-            reference.reset(mask=mask)
-        if k == 80:
-            compiled.reset()
-            reference.reset()
-        m = envs.unwrapped.measurement
-        firsts += int(np.count_nonzero(m.first))
-        u_ref = reference.act(m)
-        u = compiled.act(m)
+    """Autoresets, masked resets and a reset of all (:func:`fly_with_resets`): inputs and every internal
+    state agree at every step."""
+    def check(compiled, reference, u, u_ref, k):
         assert_close(u, u_ref, f"{variant} on {scenario}, step {k}: input")
         assert_same_fw_state(compiled, reference, f"{variant} on {scenario}, step {k}")
-        a = np.clip(spec.normalize(u_ref) + rng.normal(0.0, 0.3, u_ref.shape), -1, 1).astype(np.float32)
-        envs.step(a)
-    assert firsts > n
+
+    def make_pair(spec, n):
+        gains = FW_VARIANTS[variant]
+        return ObserverBackstepping(spec, n, **gains), NumpyObserverBackstepping(spec, n, **gains)
+
+    assert fly_with_resets(FW_ID, scenario, make_pair, check) > 5
 
 
 def test_fixed_wing_clipped_and_non_finite_readings_match_numpy():
@@ -514,35 +503,15 @@ def test_slung_load_rollout_matches_numpy(name, scenario):
 
 @pytest.mark.parametrize("name", sorted(SL_CONTROLLERS))
 def test_slung_load_batch_with_resets_matches_numpy(name):
-    """N copies with short episodes, autoresets, ``reset(mask)`` twice in a row and a ``reset()`` of all: the
-    inputs and every internal state agree at every step."""
-    n = 5
-    envs = gym.make_vec(SL_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario="randomized",
-                        max_episode_steps=37)
-    spec = envs.unwrapped.control_spec
-    compiled, reference = sl_pair(name, spec, n)
-    rng = np.random.default_rng(1)
-    envs.reset(seed=11)
-    firsts = 0
-    for k in range(120):
-        if k in (15, 16, 50):
-            mask = rng.uniform(size=n) < 0.5
-            mask[k % n] = True
-            compiled.reset(mask=mask)
-            reference.reset(mask=mask)
-        if k == 80:
-            compiled.reset()
-            reference.reset()
-        m = envs.unwrapped.measurement
-        firsts += int(np.count_nonzero(m.first))
-        u_ref = reference.act(m)
-        assert_close(compiled.act(m), u_ref, f"{name}, step {k}: input")
+    """Autoresets, masked resets and a reset of all (:func:`fly_with_resets`): the inputs and every internal
+    state agree at every step."""
+    def check(compiled, reference, u, u_ref, k):
+        assert_close(u, u_ref, f"{name}, step {k}: input")
         sc, sr = sl_state(compiled), sl_state(reference)
         for key in sr:
             assert_close(sc[key], sr[key], f"{name}, step {k}: {key}")
-        a = np.clip(spec.normalize(u_ref) + rng.normal(0.0, 0.3, u_ref.shape), -1, 1).astype(np.float32)
-        envs.step(a)
-    assert firsts > n
+
+    assert fly_with_resets(SL_ID, "randomized", lambda spec, n: sl_pair(name, spec, n), check) > 5
 
 
 def test_slung_load_python_source_of_the_kernel_is_what_runs_without_numba():
@@ -622,35 +591,15 @@ def test_delay_rollout_matches_numpy(cls, scenario):
 @pytest.mark.parametrize("cls", QD_CONTROLLERS, ids=lambda c: c.__name__)
 @pytest.mark.parametrize("scenario", ["randomized", "siso"])
 def test_delay_batch_with_resets_matches_numpy(cls, scenario):
-    """N copies with short episodes, autoresets, ``reset(mask)`` twice in a row and a ``reset()`` of all: the
-    inputs and every internal state (histories, delay lines, filter) agree at every step."""
-    n = 5
-    envs = gym.make_vec(QD_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario,
-                        max_episode_steps=37)
-    spec = envs.unwrapped.control_spec
-    compiled, reference = qd_pair(cls, spec, n)
-    rng = np.random.default_rng(1)
-    envs.reset(seed=11)
-    firsts = 0
-    for k in range(120):
-        if k in (15, 16, 50):
-            mask = rng.uniform(size=n) < 0.5
-            mask[k % n] = True
-            compiled.reset(mask=mask)
-            reference.reset(mask=mask)
-        if k == 80:
-            compiled.reset()
-            reference.reset()
-        m = envs.unwrapped.measurement
-        firsts += int(np.count_nonzero(m.first))
-        u_ref = reference.act(m)
-        assert_close(compiled.act(m), u_ref, f"{cls.__name__}, step {k}: input")
+    """Autoresets, masked resets and a reset of all (:func:`fly_with_resets`): the inputs and every internal
+    state (histories, delay lines, filter) agree at every step."""
+    def check(compiled, reference, u, u_ref, k):
+        assert_close(u, u_ref, f"{cls.__name__}, step {k}: input")
         sc, sr = qd_state(compiled), qd_state(reference)
         for key in sr:
             assert_close(sc[key], sr[key], f"{cls.__name__}, step {k}: {key}")
-        a = np.clip(spec.normalize(u_ref) + rng.normal(0.0, 0.3, u_ref.shape), -1, 1).astype(np.float32)
-        envs.step(a)
-    assert firsts > n
+
+    assert fly_with_resets(QD_ID, scenario, lambda spec, n: qd_pair(cls, spec, n), check) > 5
 
 
 def test_delay_python_source_of_the_kernel_is_what_runs_without_numba():
