@@ -169,9 +169,15 @@ def policy_architecture(given: Any, algo: str) -> dict[str, Any]:
     return kwargs
 
 
+def _no_optimizer(params: Any, lr: float, **kwargs: Any) -> None:
+    """The optimizer of a policy built for acting: none. (Building torch's Adam imports torch's compiler stack,
+    about 1.5 s, which an evaluation never uses.)"""
+    return None
+
+
 def build_policy(config: RunConfig) -> BasePolicy:
     """A fresh SB3 ``MlpPolicy`` of the run's algorithm and architecture, with the spaces of the env the run
-    trained in (:func:`agents.training.make_env`), in evaluation mode on the CPU.
+    trained in (:func:`agents.training.make_env`), in evaluation mode on the CPU, without an optimizer (it only acts).
 
     :param config: the run's validated configuration
     """
@@ -184,7 +190,7 @@ def build_policy(config: RunConfig) -> BasePolicy:
         env.close()
     policy_class = ALGORITHMS[config.algo].policy_aliases["MlpPolicy"]
     kwargs = policy_architecture(policy_kwargs_for(config), config.algo)
-    policy = policy_class(observation_space, action_space, lambda _: 0.0, **kwargs)
+    policy = policy_class(observation_space, action_space, lambda _: 0.0, **{**kwargs, "optimizer_class": _no_optimizer})
     policy.set_training_mode(False)
     return policy.to("cpu")
 
