@@ -179,9 +179,7 @@ class ObserverBackstepping(_Base):
         from baselines.kernels_fixed_wing import observer_backstepping_act
 
         n = self.num_envs
-        if m.y.shape != (n, 6) or m.reference.shape != (n, 3, 3) or m.last_input.shape != (n, 3) or m.first.shape != (n,):
-            raise ValueError(f"{type(self).__name__} was built for {n} copies of the fixed-wing plant; got a measurement "
-                             f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
+        m.check_shapes(f"{type(self).__name__} (fixed-wing plant)", n, 6, 3, 3)
         kernel = observer_backstepping_act if self.use_kernel else python_of(observer_backstepping_act)
         tau = np.empty((n, 3))
         kernel(np.ascontiguousarray(m.y, dtype=float), np.ascontiguousarray(m.reference, dtype=float),

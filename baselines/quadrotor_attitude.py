@@ -157,9 +157,7 @@ class FiniteTimeBackstepping:
         obs, filt = self.observer, self.filter
         shape = obs.estimate.shape
         n = shape[0]
-        if m.y.shape != (n, 6) or m.reference.shape != (n, 3, 3) or m.last_input.shape != shape or m.first.shape != (n,):
-            raise ValueError(f"{type(self).__name__} was built for {n} copies of the attitude plant; got a measurement "
-                             f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
+        m.check_shapes(f"{type(self).__name__} (attitude plant)", n, 6, 3, shape[1])
         estimate, tau = np.empty(shape), np.empty(shape)
         kernel = _act() if self.use_kernel else python_of(_act())
         kernel(

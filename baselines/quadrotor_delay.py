@@ -241,9 +241,7 @@ class PredictorUDE(_AxisController):
         from baselines.kernels_quadrotor_delay import predictor_ude_act
 
         n, ch = self.num_envs, self.m
-        if m.y.shape[0] != n or m.reference.shape != (n, 3, ch) or m.last_input.shape != (n, ch) or m.first.shape != (n,):
-            raise ValueError(f"{type(self).__name__} was built for {n} copies of {ch} channels; got a measurement "
-                             f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
+        m.check_shapes(f"{type(self).__name__} ({ch} channels)", n, None, ch, ch)
         kernel = predictor_ude_act if self.use_kernel else python_of(predictor_ude_act)
         u = np.empty((n, ch))
         pred, r_line, w_line = self.predictor, self.r_line, self.uw_line

@@ -195,9 +195,7 @@ class EnergyAntiSwing:
         from baselines.kernels_slung_load import energy_anti_swing_act
 
         n = self.num_envs
-        if m.y.shape != (n, 10) or m.reference.shape != (n, 3, 3) or m.last_input.shape != (n, 3) or m.first.shape != (n,):
-            raise ValueError(f"{type(self).__name__} was built for {n} copies of the slung-load plant; got a measurement "
-                             f"with y {m.y.shape}, reference {m.reference.shape}, last_input {m.last_input.shape}")
+        m.check_shapes(f"{type(self).__name__} (slung-load plant)", n, 10, 3, 3)
         kernel = energy_anti_swing_act if self.use_kernel else python_of(energy_anti_swing_act)
         u = np.empty((n, 3))
         kernel(np.ascontiguousarray(m.y, dtype=float), np.ascontiguousarray(m.reference, dtype=float),

@@ -90,3 +90,16 @@ def test_every_module_class_string_names_the_module_that_defines_the_class(targe
     module, name = target.split(":")
     cls = resolve(target)
     assert isinstance(cls, type) and (cls.__module__, cls.__qualname__) == (module, name)
+
+
+@pytest.mark.parametrize("env_id", ["uavgym/QuadrotorAttitude-v0", "uavgym/FixedWingAttitude-v0",
+                                    "uavgym/QuadrotorDelay-v0", "uavgym/SlungLoad-v0"])
+def test_a_compiled_expert_refuses_a_measurement_of_other_copies_in_one_line(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    m = env.unwrapped.measurement
+    two = Measurement(*(np.concatenate([a, a]) for a in (m.t, m.y, m.reference, m.last_input, m.first)))
+    expert = make_controller(env_id, "paper", env.unwrapped.control_spec, 1)
+    with pytest.raises(ValueError, match=r"was built for 1 copies; got a measurement with y \(2, ") as err:
+        expert.act(two)
+    assert "\n" not in str(err.value)

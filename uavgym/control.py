@@ -46,6 +46,18 @@ class Measurement:
     def num_envs(self) -> int:
         return int(self.t.shape[0])
 
+    def check_shapes(self, who: str, num_envs: int, outputs: int | None, channels: int, inputs: int) -> None:
+        """Refuse a measurement that is not of ``num_envs`` copies with ``outputs`` measured outputs (None: any),
+        a reference of ``channels`` channels and ``inputs`` inputs, in one line naming ``who`` and the shapes.
+
+        :raises ValueError: a shape that does not fit
+        """
+        n = num_envs
+        if ((outputs is not None and self.y.shape != (n, outputs)) or self.y.shape[0] != n
+                or self.reference.shape != (n, 3, channels) or self.last_input.shape != (n, inputs) or self.first.shape != (n,)):
+            raise ValueError(f"{who} was built for {n} copies; got a measurement with y {self.y.shape}, reference "
+                             f"{self.reference.shape}, last_input {self.last_input.shape}, first {self.first.shape}")
+
 
 @dataclass(frozen=True)
 class ControlSpec:
