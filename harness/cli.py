@@ -10,6 +10,7 @@ The console script ``uavgym`` and ``python -m harness`` run :func:`main`. It imp
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from typing import Sequence
 
@@ -60,22 +61,15 @@ def catalogue() -> str:
     return "\n".join(lines)
 
 
-def _train(argv: Sequence[str]) -> int:
+def _agents_command(name: str, argv: Sequence[str]) -> int:
+    """``uavgym train`` / ``uavgym sweep``: the ``main`` of :mod:`agents.cli` / :mod:`agents.sweep`, or one line
+    naming the missing extra."""
     try:
-        from agents import cli
+        module = importlib.import_module({"train": "agents.cli", "sweep": "agents.sweep"}[name])
     except MissingExtra as err:
-        print(f"uavgym train: error: {err}", file=sys.stderr)
+        print(f"uavgym {name}: error: {err}", file=sys.stderr)
         return 2
-    return cli.main(argv, prog="uavgym train")
-
-
-def _sweep(argv: Sequence[str]) -> int:
-    try:
-        from agents import sweep
-    except MissingExtra as err:
-        print(f"uavgym sweep: error: {err}", file=sys.stderr)
-        return 2
-    return sweep.main(argv, prog="uavgym sweep")
+    return module.main(argv, prog=f"uavgym {name}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -119,9 +113,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["train"]:
-        return _train(argv[1:])
+        return _agents_command("train", argv[1:])
     if argv[:1] == ["sweep"]:
-        return _sweep(argv[1:])
+        return _agents_command("sweep", argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
