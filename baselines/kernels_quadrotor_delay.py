@@ -6,7 +6,7 @@ Python source (:func:`uavgym.kernels.python_of`).
 One copy at a time, channel by channel: the predictor's input history and prediction
 (:class:`~baselines.quadrotor_delay.DiscretePredictor`, which holds the history and the matrices), the UDE's
 filter state and the delayed histories r(t - h), u_w(t - h) (the arrays of two
-:class:`uavgym.effects.delay.DelayLine` s, pushed here with that class's arithmetic), the law (8) and the
+:class:`uavgym.effects.delay.DelayLine` s, fed, read and advanced here with that class's arithmetic), the law (8) and the
 physical input (the equations: the class docstring of :class:`~baselines.quadrotor_delay.PredictorUDE`).
 ``tests/test_expert_kernels.py`` checks it against a numpy writing of the same equations (to 1e-12: numpy's
 ``einsum`` sums and SIMD ``cos`` against left-to-right sums and the C library's).
@@ -23,9 +23,10 @@ NO_THRUST = -1
 
 
 @njit
-def delay_push(buffer, head, steps, i, c, x):
-    """:meth:`uavgym.effects.delay.DelayLine.push` of one copy and channel: write ``x`` at the copy's head and
-    return the value from ``steps[i, c]`` pushes ago (the head is advanced by the caller, once per copy)."""
+def delay_feed_value(buffer, head, steps, i, c, x):
+    """:meth:`~uavgym.effects.delay.DelayLine.feed` then :meth:`~uavgym.effects.delay.DelayLine.value` of one
+    copy and channel: write ``x`` at the copy's head and return the value fed ``steps[i, c]`` periods ago (the
+    caller advances the head, once per copy: :meth:`~uavgym.effects.delay.DelayLine.advance`)."""
     length = buffer.shape[1]
     buffer[i, head[i], c] = x
     return buffer[i, (head[i] - steps[i, c]) % length, c]
@@ -99,8 +100,8 @@ def predictor_ude_act(
             r = ref[i, 0, c]
             q = vel / b[c]
             u_w[i, c] = -((q - chi[i, c]) / Tf[c])
-            r_old = delay_push(r_buffer, r_head, r_steps, i, c, r)
-            uw_old = delay_push(w_buffer, w_head, w_steps, i, c, u_w[i, c])
+            r_old = delay_feed_value(r_buffer, r_head, r_steps, i, c, r)
+            uw_old = delay_feed_value(w_buffer, w_head, w_steps, i, c, u_w[i, c])
             wc = omega_c[c]
             p = ((wc**2 * pos + 2.0 * wc * vel) - wc**2 * r_old) / b[c] - uw_old
             chi[i, c] = a[c] * chi[i, c] + (1.0 - a[c]) * (q - Tf[c] * p)

@@ -9,24 +9,37 @@ import pytest
 
 import uavgym  # noqa: F401
 from uavgym.effects.delay import DelayLine, TimeDelay, TimeDelayState, delay_steps
+from uavgym.effects.protocol import Effect
 from uavgym.scenarios.quadrotor_delay import SCENARIOS
 
 ENV_ID = "uavgym/QuadrotorDelay-v0"
+
+
+def through(line, x, t=None):
+    """One period of a line: feed ``x``, read the value, advance (what the plant batch does)."""
+    line.feed(x)
+    out = line.value(t)
+    line.advance()
+    return out
 
 
 def test_a_line_of_d_steps_returns_the_input_d_steps_later_exactly():
     rng = np.random.default_rng(0)
     steps = np.array([[0, 1], [2, 3], [7, 0]])
     line = DelayLine(3, 2, steps)
+    assert isinstance(line, Effect)
     history = np.array([[1.5, -2.0], [0.25, 4.0], [9.0, 8.0]])
-    line.reset([0, 1, 2], history)
-    pushed = rng.standard_normal((40, 3, 2)) * 1e3
-    for k, x in enumerate(pushed):
-        out = line.push(x)
+    line.reset((), [0, 1, 2], history)
+    fed = rng.standard_normal((40, 3, 2)) * 1e3
+    for k, x in enumerate(fed):
+        line.feed(x)
+        out = line.value(np.full(3, 0.01 * k))
+        np.testing.assert_array_equal(line.value(None, np.array([2, 0])), out[[2, 0]])  # the rows' values alone
+        line.advance()
         for i in range(3):
             for c in range(2):
                 d = steps[i, c]
-                expected = pushed[k - d, i, c] if k >= d else history[i, c]
+                expected = fed[k - d, i, c] if k >= d else history[i, c]
                 assert out[i, c] == expected  # bit for bit, not approximately
 
 
@@ -36,8 +49,8 @@ def test_reset_of_one_copy_leaves_the_others_alone():
     outs = []
     for k, v in enumerate(xs):
         if k == 10:
-            line.reset([1], -7.0)
-        outs.append(line.push(np.array([[v], [v]]))[:, 0])
+            line.reset((), [1], -7.0)
+        outs.append(through(line, np.array([[v], [v]]))[:, 0])
     outs = np.array(outs)
     np.testing.assert_array_equal(outs[3:, 0], xs[:-3])  # copy 0 never restarted
     np.testing.assert_array_equal(outs[10:13, 1], [-7.0, -7.0, -7.0])  # copy 1: its new history first

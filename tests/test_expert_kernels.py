@@ -549,13 +549,17 @@ def numpy_ude_act(c, m):
     if rows.size:
         c.predictor.restart(rows, 0.0)
         c.chi[rows] = vel[rows] / c.b
-        c.r_line.reset(rows, pos[rows])
-        c.uw_line.reset(rows, 0.0)
+        c.r_line.reset((), rows, pos[rows])
+        c.uw_line.reset((), rows, 0.0)
     c.prediction = c.predictor.predict(np.stack([pos, vel], axis=2))
     r = m.reference[:, 0]
     q = vel / c.b
     c.u_w = -((q - c.chi) / c.Tf)
-    r_old, uw_old = c.r_line.push(r), c.uw_line.push(c.u_w)
+    c.r_line.feed(r)
+    c.uw_line.feed(c.u_w)
+    r_old, uw_old = c.r_line.value(m.t), c.uw_line.value(m.t)
+    c.r_line.advance()
+    c.uw_line.advance()
     wc = c.omega_c
     p = (wc**2 * pos + 2.0 * wc * vel - wc**2 * r_old) / c.b - uw_old
     c.chi = c.a * c.chi + (1.0 - c.a) * (q - c.Tf * p)

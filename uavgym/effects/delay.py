@@ -6,17 +6,19 @@ application to quadrotors", IEEE Trans. Ind. Electron., 2017) writes the plant a
     x_dot(t) = A x(t) + B [u(t - h1) + w(t)],      y(t) = x(t - h2),      h = h1 + h2       (1), (3)
 
 A digital controller holds its input over the control period Ts (zero-order hold), so a delay that is a whole
-number d = h / Ts of periods is represented exactly by a ring buffer: the value pushed at control step k
-comes out at step k + d, bit for bit. Delays that are not whole multiples of Ts (within 1e-9 relative) and
+number d = h / Ts of periods is represented exactly by a ring buffer: the value fed at control step k comes
+out at step k + d, bit for bit. Delays that are not whole multiples of Ts (within 1e-9 relative) and
 negative delays are refused with a ValueError that names the value and the period.
 
 - :func:`delay_steps`: seconds -> whole control periods, or the error.
-- :class:`DelayLine`: N copies x m channels, one delay (in periods) per copy and channel, per-copy reset.
+- :class:`DelayLine`: N copies x m channels, one delay (in periods) per copy and channel, per-copy reset; an
+  effect (:mod:`uavgym.effects.protocol`) whose input is fed each period (``feed``, then ``value``, ``advance``).
 - :class:`TimeDelay`: a scenario's delays as data: input delay h1 and measurement delay h2 per channel,
   the delays the controller is *told* (``model_input`` / ``model_output``: the delay-mismatch option; the
   plant has h, the controller designs for h_model), and an optional per-copy random factor on the plant's
   delays (rounded to whole periods).
-- :class:`TimeDelayState`: the per-copy delays drawn from a :class:`TimeDelay` and the plant's two lines.
+- :class:`TimeDelayState`: the per-copy delays drawn from a :class:`TimeDelay` and the plant's two lines
+  (reset together, each fed and read by the plant batch, advanced together).
 """
 
 from __future__ import annotations
@@ -59,10 +61,13 @@ def delay_steps(delay: float | Sequence[float] | np.ndarray, period: float) -> n
 
 
 class DelayLine:
-    """A batch-first ring buffer: ``push(x_k)`` returns ``x_{k-d}``, exactly, for N copies x m channels.
+    """A batch-first ring buffer on the effect protocol (:mod:`uavgym.effects.protocol`), N copies x m channels:
+    what is fed at control step k is the line's value at step k + d, exactly.
 
-    Each copy and channel has its own delay d (whole periods, 0 <= d <= ``capacity``). Before d values have
-    been pushed since a reset, the line returns the value it was reset with (the history before t = 0).
+    Each period: :meth:`feed` the period's input x_k (N, m), read :meth:`value`, x_{k-d} (N, m), then
+    :meth:`advance`. Each copy and channel has its own delay d (whole periods, 0 <= d <= ``capacity``); a line
+    of d = 0 gives back the input fed in the same period. Before d values have been fed since a reset, the
+    line gives the history it was reset with (the value before t = 0).
 
     :param num_envs: copies N
     :param channels: channels m per copy
@@ -82,8 +87,8 @@ class DelayLine:
         self.length = cap + 1
         self.buffer = np.zeros((num_envs, self.length, channels))
         self.steps = steps_arr
-        self.head = np.zeros(num_envs, dtype=np.int64)  # where the next push is written, per copy
-        self._rows = np.arange(num_envs)[:, None]
+        self.head = np.zeros(num_envs, dtype=np.int64)  # the slot of this period's input, per copy
+        self._rows = np.arange(num_envs)
         self._cols = np.arange(channels)[None, :]
 
     def set_steps(self, rows: Sequence[int] | np.ndarray, steps: np.ndarray) -> None:
@@ -93,22 +98,30 @@ class DelayLine:
             raise ValueError(f"delay steps must lie in [0, {self.capacity}], got {np.unique(steps).tolist()}")
         self.steps[np.asarray(rows, dtype=int)] = steps
 
-    def reset(self, rows: Sequence[int] | np.ndarray, value: np.ndarray | float = 0.0) -> None:
-        """Fill the history of copies ``rows`` with ``value`` (broadcast to (len(rows), m)): the input or the
-        state before t = 0."""
+    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int] | np.ndarray,
+              history: np.ndarray | float = 0.0) -> None:
+        """New episodes in copies ``rows``: their history filled with ``history`` (broadcast to (len(rows), m)),
+        the input or the state before t = 0. A line draws nothing (``rngs`` is the protocol's; the delays of a
+        scenario are drawn by :class:`TimeDelayState`)."""
         rows = np.asarray(rows, dtype=int)
-        fill = np.broadcast_to(np.asarray(value, dtype=float), (rows.size, self.channels))
+        fill = np.broadcast_to(np.asarray(history, dtype=float), (rows.size, self.channels))
         self.buffer[rows] = fill[:, None, :]
         self.head[rows] = 0
 
-    def push(self, x: np.ndarray) -> np.ndarray:
-        """Write ``x`` (N, m) as this step's value and return each channel's value from d steps ago (N, m)."""
-        head = self.head
-        self.buffer[self._rows[:, 0], head] = x
-        read = (head[:, None] - self.steps) % self.length
-        out = self.buffer[self._rows, read, self._cols]
-        self.head = (head + 1) % self.length
-        return out
+    def feed(self, x: np.ndarray) -> None:
+        """This period's input (N, m) enters the line (call once per period, before :meth:`value`)."""
+        self.buffer[self._rows, self.head] = x
+
+    def value(self, t: np.ndarray | None = None, rows: np.ndarray | None = None) -> np.ndarray:
+        """Each channel's input from d periods ago (N, m), of copies ``rows`` only if given; a line counts
+        periods, so the times ``t`` are not read."""
+        r = self._rows if rows is None else np.asarray(rows, dtype=int)
+        read = (self.head[r][:, None] - self.steps[r]) % self.length
+        return self.buffer[r[:, None], read, self._cols]
+
+    def advance(self) -> None:
+        """One control period on: the next :meth:`feed` writes the next slot."""
+        self.head = (self.head + 1) % self.length
 
 
 @dataclass(frozen=True)
@@ -220,7 +233,7 @@ class TimeDelayState:
 
     def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int], input_history: np.ndarray,
               state_history: np.ndarray) -> None:
-        """Redraw the delays of copies ``rows`` (copy ``rows[j]`` from ``rngs[j]``) and fill their histories.
+        """Redraw the delays of copies ``rows`` (copy ``rows[j]`` from ``rngs[j]``) and reset both lines.
 
         :param input_history: the input held before t = 0, (len(rows), m) or broadcastable
         :param state_history: the state before t = 0 (the plant was at rest there), (len(rows), n)
@@ -231,5 +244,10 @@ class TimeDelayState:
                 d1, d2 = self.spec.sample_steps(rng, self.period, self.channels)
                 self.input_line.set_steps([row], d1[None, :])
                 self.output_line.set_steps([row], d2[self.state_axis][None, :])
-        self.input_line.reset(rows, input_history)
-        self.output_line.reset(rows, state_history)
+        self.input_line.reset(rngs, rows, input_history)
+        self.output_line.reset(rngs, rows, state_history)
+
+    def advance(self) -> None:
+        """One control period on, both lines (after the period's inputs were fed and outputs read)."""
+        self.input_line.advance()
+        self.output_line.advance()

@@ -1,5 +1,5 @@
-"""The one protocol every effect of a scenario follows: disturbances, gusts, measurement noise (and, as they
-move to it, Dryden turbulence, sensor faults and delay lines).
+"""The one protocol every effect of a scenario follows: disturbances, gusts, Dryden turbulence, sensor faults,
+measurement noise and delay lines.
 
 An effect is batch-first state of N copies with three calls, made by the plant batch
 (:class:`uavgym.envs.batch.PlantBatch`) and by nothing else:
@@ -12,6 +12,14 @@ An effect is batch-first state of N copies with three calls, made by the plant b
   its value over the current control period;
 - ``advance()``: one control period on, once per batch step, after the period's values were used (nothing
   for a pure function of time).
+
+An effect driven by the plant rather than by time, a delay line (:class:`uavgym.effects.delay.DelayLine`),
+has one call more: ``feed(x)``, this period's input (N, m), before ``value``; ``value`` then gives the input
+fed d periods ago and ``advance`` takes no argument, as for every other effect. The input is fed apart from
+``advance`` (not ``advance(x)`` after ``value``) because a line of d = 0 periods (paper 002's attitude
+measurements) gives back, in the same period, the input it was just fed: the input must be in before the
+value is read. Its ``reset`` takes the history before t = 0 (the rest input, the initial state) as a third
+argument, since that comes from the plant's own draw.
 
 A scenario composes effects as data (frozen specs); the batch builds each spec's state and resets its effects
 in a fixed order (the draw order that makes seeds reproduce).

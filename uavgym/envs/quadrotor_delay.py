@@ -49,7 +49,7 @@ class DelayBatch(PlantBatch):
     """N copies of a paper-002 plant with delays in one scenario, stepped together (the env's batch-first core).
 
     Per control period: the command is saturated (:func:`uavgym.effects.saturation.saturate_about`, around the
-    middle of each input's range), pushed into the input delay line, and the input that comes out (the one
+    middle of each input's range), fed into the input delay line, and the input that comes out (the one
     applied h1 earlier) drives the plant, held over the period with the disturbance (gusts plus load steps)
     sampled at the period's start (zero-order hold of both); RK4 sub-steps integrate the plant (the
     quadrotor's through :func:`uavgym.kernels.quadrotor_delay.integrate_quadrotor`). The new state goes into
@@ -141,9 +141,13 @@ class DelayBatch(PlantBatch):
         """Saturate, delay the input (``delayed_input``: the input that acted over the period, u(t - h1)),
         integrate with it and the disturbance held, delay the state into the measurement, check the envelope."""
         applied, saturated = saturate_about(command, self.input_center, self.input_half)
-        acting = self.delay.input_line.push(applied)
+        lines = self.delay
+        lines.input_line.feed(applied)
+        acting = lines.input_line.value(t0)
         x_new = self._integrate(acting, self._held_disturbance(t0))
-        self.y = self.delay.output_line.push(x_new)
+        lines.output_line.feed(x_new)
+        self.y = lines.output_line.value(self.t)
+        lines.advance()
         return Period(x_new, applied, saturated, self.termination_code(x_new), extra={"delayed_input": acting})
 
     def _integrate(self, acting: np.ndarray, w: np.ndarray) -> np.ndarray:
