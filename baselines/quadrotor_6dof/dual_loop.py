@@ -23,6 +23,12 @@ written once in :class:`DualLoopController`:
 
 A controller is this structure with one :class:`ChannelLaw` subclass in both loops (its own gains in each)
 and, for NPBSSM, a disturbance observer (:meth:`DualLoopController.make_observer`).
+
+``act`` is written once, for all five, in :func:`baselines.kernels_quadrotor_6dof.dual_loop_act` (compiled, or
+its Python source with ``use_kernel = False`` or kernels off), with the channel law picked by the law class's
+``kernel_law``. The objects here (channel laws, filter, observer) hold the gains and the state the kernel
+updates in place; their numpy methods are the same equations batch-first, the oracle that
+``tests/test_expert_kernels.py`` checks the kernel against.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ import numpy as np
 
 from uavgym.angles import wrap_angle
 from uavgym.control import ControlSpec, Measurement, Restarts
+from uavgym.kernels import python_of
 from uavgym.effects.saturation import saturate
 from uavgym.plants.quadrotor_6dof import QuadrotorParams, gyroscopic_terms, inputs_to_thrusts, thrust_direction
 
@@ -118,8 +125,8 @@ class AttitudeCommandFilter:
         w = self.omega
         c_ddot = w * w * (r - self.c) - 2.0 * w * self.c_dot
         out = (self.c.copy(), self.c_dot.copy(), c_ddot)
-        self.c_dot = self.c_dot + dt * c_ddot
-        self.c = self.c + dt * self.c_dot
+        self.c_dot += dt * c_ddot
+        self.c += dt * self.c_dot
         return out
 
 
@@ -147,12 +154,31 @@ class ChannelLaw:
     """One controller's law for three channels e_ddot = v + d - r_ddot, batch-first.
 
     Subclasses implement :meth:`command` (which must not change the law's state) and :meth:`advance`
-    (which integrates it over one period, holding the channels in ``hold``); :meth:`start` re-initialises
-    the copies in a boolean mask.
+    (which integrates it over one period in place, holding the channels in ``hold``); :meth:`start`
+    re-initialises the copies in a boolean mask. For the kernel they name their law (``kernel_law``, a key
+    of :data:`baselines.kernels_quadrotor_6dof.LAWS`), the attribute holding their one state (N, 3)
+    (``state_name``; None for a law without state) and any constants of the law that follow their gains in
+    the kernel's gain vector (``kernel_constants``).
     """
+
+    kernel_law: str = ""
+    state_name: str | None = None
+    kernel_constants: tuple[float, ...] = ()
 
     def __init__(self, shape: tuple[int, int]) -> None:
         self.shape = shape
+
+    def kernel_gains(self) -> np.ndarray:
+        """The gain vector of :func:`baselines.kernels_quadrotor_6dof.dual_loop_act`: the gains in the order of
+        its ``GAIN_FIELDS``, then ``kernel_constants``."""
+        from baselines import kernels_quadrotor_6dof as k
+
+        fields = k.GAIN_FIELDS[k.LAWS[self.kernel_law]]
+        return np.array([float(getattr(self.g, f)) for f in fields] + [float(c) for c in self.kernel_constants])
+
+    def kernel_state(self) -> np.ndarray:
+        """The law's state (N, 3) that the kernel updates in place (a spare array for a law without one)."""
+        return np.zeros(self.shape) if self.state_name is None else getattr(self, self.state_name)
 
     def advance(self, dt: float, hold: np.ndarray) -> None:
         """Integrate the law's internal states over one period, except where ``hold`` (N, 3) is True."""
@@ -206,7 +232,35 @@ class DualLoopController:
         self.observer = self.make_observer()
         self._restarts = Restarts(self.num_envs)
         self.last_attitude_command = np.zeros((self.num_envs, 3))
+        """The filtered attitude command [phi_c, theta_c, psi_d] (N, 3) of the last ``act``, rad."""
         self.envelope = acceleration_envelope(self.model)
+        self.use_kernel = True
+        """Run :func:`baselines.kernels_quadrotor_6dof.dual_loop_act` compiled (True) or as its Python source
+        (False): the same arithmetic."""
+        self._kernel_args = self._build_kernel_args()
+
+    def _build_kernel_args(self) -> tuple:
+        """The kernel's arguments from ``params`` to ``previous`` (:func:`baselines.kernels_quadrotor_6dof.dual_loop_act`):
+        arrays that alias the state of the laws, the filter and the observer, so the kernel updates them."""
+        from baselines import kernels_quadrotor_6dof as k
+
+        p, n = self.model, self.num_envs
+        params = np.empty(k.NUM_PARAMS)
+        params[[k.MASS, k.GRAVITY, k.ARM, k.DRAG, k.THRUST_MIN, k.THRUST_MAX]] = (
+            p.mass, p.gravity, p.arm_length, p.drag_coefficient, p.thrust_min, p.thrust_max)
+        params[[k.IX, k.IY, k.IZ]] = p.J
+        params[[k.DT, k.FILTER_OMEGA, k.MAX_TILT, k.MIN_VERTICAL]] = (
+            self.spec.dt, self.filter_omega, MAX_TILT_COMMAND, MIN_VERTICAL_FRACTION)
+        obs = self.observer
+        if obs is None:
+            observer = (np.zeros(len(k.OBSERVER_FIELDS)), np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 12)))
+        else:
+            gains = np.array([float(getattr(obs.gains, f)) for f in k.OBSERVER_FIELDS])
+            observer = (gains, obs.xi, obs.estimate, obs._previous)
+        lo, hi = (np.array(v, dtype=float) for v in self.envelope)
+        return (params, lo, hi, self.position_law.kernel_gains(), self.attitude_law.kernel_gains(),
+                self.position_law.kernel_state(), self.attitude_law.kernel_state(), self.command_filter.c,
+                self.command_filter.c_dot) + observer
 
     @classmethod
     def default_gains(cls) -> tuple[LoopGains, LoopGains]:
@@ -230,50 +284,16 @@ class DualLoopController:
         self._restarts.request(mask)
 
     def act(self, m: Measurement) -> np.ndarray:
-        p, dt = self.model, self.spec.dt
-        y, ref = m.y, m.reference
-        start = self._restarts.take(m.first)
+        """Rotor thrusts F1..F4 (N, 4) for the measurement (the module docstring's steps 1-5, in
+        :func:`baselines.kernels_quadrotor_6dof.dual_loop_act`)."""
+        from baselines import kernels_quadrotor_6dof as k
 
-        d_hat = np.zeros((self.num_envs, 6))
-        if self.observer is not None:
-            d_hat = self.observer.update(dt, y, m.last_input, start, p)
-
-        # 1. position loop
-        e_p = y[:, 0:3] - ref[:, 0, 0:3]
-        e_p_dot = y[:, 6:9] - ref[:, 1, 0:3]
-        self.position_law.start(start, e_p, e_p_dot)
-        a_raw = self.position_law.command(dt, m.t, e_p, e_p_dot, ref[:, 2, 0:3], d_hat[:, 0:3])
-        center = 0.5 * (self.envelope[0] + self.envelope[1])
-        half = 0.5 * (self.envelope[1] - self.envelope[0])
-        a = center + saturate(a_raw - center, half)
-        self.position_law.advance(dt, a != a_raw)
-        u = p.mass * a
-        u[:, 2] = np.maximum(u[:, 2] + p.mass * p.gravity, MIN_VERTICAL_FRACTION * p.mass * p.gravity)
-
-        # 2. decoupling
-        psi_d = ref[:, 0, 3]
-        phi_d, theta_d, U1 = attitude_from_virtual(u, psi_d)
-        tilt = np.stack([phi_d, theta_d], axis=1)
-        tilt = saturate(tilt, MAX_TILT_COMMAND)
-        U1 = u[:, 2] / (np.cos(tilt[:, 0]) * np.cos(tilt[:, 1]))
-
-        # 3. attitude-command filter
-        c, c_dot, c_ddot = self.command_filter.step(dt, tilt, start)
-        att_ref = np.concatenate([c, psi_d[:, None]], axis=1)
-        att_ref_dot = np.concatenate([c_dot, ref[:, 1, 3:4]], axis=1)
-        att_ref_ddot = np.concatenate([c_ddot, ref[:, 2, 3:4]], axis=1)
-        self.last_attitude_command = att_ref
-
-        # 4. attitude loop
-        e_a = y[:, 3:6] - att_ref
-        e_a[:, 2] = wrap_angle(e_a[:, 2])
-        e_a_dot = y[:, 9:12] - att_ref_dot
-        self.attitude_law.start(start, e_a, e_a_dot)
-        alpha = self.attitude_law.command(dt, m.t, e_a, e_a_dot, att_ref_ddot, d_hat[:, 3:6])
-        self.attitude_law.advance(dt, np.zeros(alpha.shape, dtype=bool))
-        torque = p.J * (alpha - gyroscopic_terms(y[:, 9:12], p.J))
-
-        # 5. mixer with attitude priority
-        return allocate_thrusts(np.concatenate([U1[:, None], torque], axis=1), p)
-
-
+        n = self.num_envs
+        m.check_shapes(f"{type(self).__name__} (6-DOF quadrotor)", n, 12, 4, 4)
+        kernel = k.dual_loop_act if self.use_kernel else python_of(k.dual_loop_act)
+        out = np.empty((n, 4))
+        kernel(k.LAWS[self.law_class.kernel_law], self.observer is not None, np.ascontiguousarray(m.y, dtype=float),
+               np.ascontiguousarray(m.reference, dtype=float), np.ascontiguousarray(m.t, dtype=float),
+               np.ascontiguousarray(m.last_input, dtype=float), np.asarray(m.first, dtype=bool), self._restarts.pending,
+               *self._kernel_args, self.last_attitude_command, out)
+        return out

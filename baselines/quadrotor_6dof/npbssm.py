@@ -1,6 +1,8 @@
 """Paper 003's expert for ``uavgym/QuadrotorTrajectory-v0``: non-singular predefined-time backstepping
 sliding mode control (NPBSSM) in both loops of the shared dual-loop structure
-(:mod:`baselines.quadrotor_6dof.dual_loop`), with the paper's predefined-time disturbance observer."""
+(:mod:`baselines.quadrotor_6dof.dual_loop`), with the paper's predefined-time disturbance observer. ``act`` runs compiled
+(:mod:`baselines.kernels_quadrotor_6dof`); the numpy classes here hold the gains and state and are the
+tests' oracle."""
 
 from __future__ import annotations
 
@@ -76,10 +78,10 @@ class PredefinedTimeDisturbanceObserver:
         v = y[:, 6:12]
         self.xi[start] = v[start]
         sigma = v - self.xi
-        self.estimate = (g.iota * sigma + g.zeta * np.tanh(g.eta * sigma / (np.abs(sigma) + g.beta))
-                         + g.k_l * signed_power(sigma, g.l) + g.k_r * signed_power(sigma, g.r))
+        self.estimate[:] = (g.iota * sigma + g.zeta * np.tanh(g.eta * sigma / (np.abs(sigma) + g.beta))
+                            + g.k_l * signed_power(sigma, g.l) + g.k_r * signed_power(sigma, g.r))
         self.estimate[start] = 0.0
-        self._previous = y.copy()
+        self._previous[:] = y
         return self.estimate
 
 
@@ -145,6 +147,9 @@ class NPBSSMLaw(ChannelLaw):
     the cross term s1 s2 of V2.
     """
 
+    kernel_law = "npbssm"
+    state_name = "integral"
+
     def __init__(self, gains: NPBSSMGains, shape: tuple[int, int]) -> None:
         super().__init__(shape)
         self.g = gains
@@ -172,7 +177,7 @@ class NPBSSMLaw(ChannelLaw):
         return v
 
     def advance(self, dt, hold):
-        self.integral = self.integral + dt * np.where(hold, 0.0, self._rate)
+        self.integral += dt * np.where(hold, 0.0, self._rate)
 
 
 class NPBSSM(DualLoopController):

@@ -2,7 +2,8 @@
 standard forms of each (the paper gives no equations for them), in both loops of the shared dual-loop
 structure (:mod:`baselines.quadrotor_6dof.dual_loop`) on the same linear backstepping gains c1, c2 of each
 loop (:data:`POSITION_BACKSTEPPING`, :data:`ATTITUDE_BACKSTEPPING`); no observer. Tuning: the package
-docstring (:mod:`baselines.quadrotor_6dof`)."""
+docstring (:mod:`baselines.quadrotor_6dof`). ``act`` runs compiled (:mod:`baselines.kernels_quadrotor_6dof`);
+the law classes here hold the gains and state and are the tests' oracle."""
 
 from __future__ import annotations
 
@@ -65,6 +66,9 @@ class ITBSSMLaw(ChannelLaw):
     the boundary layer sat(s/phi) of Slotine & Li, *Applied Nonlinear Control*, 1991, sec. 7.3.
     """
 
+    kernel_law = "itbssm"
+    state_name = "integral"
+
     def __init__(self, gains: ITBSSMGains, shape: tuple[int, int]) -> None:
         super().__init__(shape)
         self.g = gains
@@ -82,7 +86,7 @@ class ITBSSMLaw(ChannelLaw):
         return r_ddot - g.c1 * e_dot - e - g.c3 * p - g.k_s * s - g.k * sat_unit(s / g.phi)
 
     def advance(self, dt, hold):
-        self.integral = self.integral + dt * np.where(hold, 0.0, self._rate)
+        self.integral += dt * np.where(hold, 0.0, self._rate)
 
 
 class ITBSSM(DualLoopController):
@@ -114,6 +118,9 @@ class ABSLaw(ChannelLaw):
     control of a micro-quadrotor", ICIS 2011). Forward Euler at the control period.
     """
 
+    kernel_law = "abs"
+    state_name = "theta_hat"
+
     def __init__(self, gains: ABSGains, shape: tuple[int, int]) -> None:
         super().__init__(shape)
         self.g = gains
@@ -129,7 +136,7 @@ class ABSLaw(ChannelLaw):
         return r_ddot - g.c1 * e_dot - e - g.c2 * e2 - self.theta_hat
 
     def advance(self, dt, hold):
-        self.theta_hat = self.theta_hat + dt * np.where(hold, 0.0, self._rate)
+        self.theta_hat += dt * np.where(hold, 0.0, self._rate)
 
 
 class ABS(DualLoopController):
@@ -166,6 +173,8 @@ class EVBSSMLaw(ChannelLaw):
     control with exponential reaching law", IEEE Trans. Ind. Electron. 58(2), 2011, eq. 9), with the
     boundary layer of Slotine & Li (1991) against chattering.
     """
+
+    kernel_law = "evbssm"
 
     def __init__(self, gains: EVBSSMGains, shape: tuple[int, int]) -> None:
         super().__init__(shape)
@@ -221,6 +230,10 @@ class CLBSLaw(ChannelLaw):
     form from xi_dot = (e_dot - xi rho_dot) / rho. The funnel starts at rho0 = rho0_factor |e(0)| +
     rho0_min per channel (our choice).
     """
+
+    kernel_law = "clbs"
+    state_name = "rho0"
+    kernel_constants = (XI_LIMIT,)
 
     def __init__(self, gains: CLBSGains, shape: tuple[int, int]) -> None:
         super().__init__(shape)
