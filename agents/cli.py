@@ -140,7 +140,7 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
 
 def compare(config: RunConfig, run_dir: Path) -> str:
     """Evaluate the experts and the trained policy on the evaluation scenario; the Markdown table."""
-    from agents.policy import controller_factory
+    from agents.controller import controller_factory
     from baselines import EXPERTS
     from uavgym.control import resolve
     from uavgym.evaluation import evaluate

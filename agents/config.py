@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 
 import uavgym  # noqa: F401  (registers the env ids)
+from uavgym.wrappers.residual import ResidualWrapper
 
 CONFIG_FILE = "config.json"
 DEFAULT_BETA = 0.2
@@ -208,3 +209,16 @@ def _overlap(a: range, b: range) -> bool:
 def _span(r: range) -> str:
     return f"{r.start}-{r.stop - 1}" if len(r) > 1 else str(r.start)
 
+
+def make_env(config: RunConfig, scenario: str | None = None) -> gym.Env:
+    """The env a run trains on: the plain env, wrapped in the residual wrapper for residual runs."""
+    env = gym.make(config.env_id, scenario=scenario or config.train_scenario)
+    overrides = {k: v for k, v in (("error_scale", config.error_scale), ("error_shape", config.error_shape)) if v is not None}
+    if overrides:
+        reward = replace(env.unwrapped.default_reward, **overrides)
+        env = gym.make(config.env_id, scenario=scenario or config.train_scenario, reward=reward)
+    if config.residual:
+        env = ResidualWrapper(
+            env, expert=config.expert_target, beta=config.beta, action_repeat=config.action_repeat
+        )
+    return env

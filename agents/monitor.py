@@ -11,8 +11,8 @@ from agents.config import RunConfig
 
 
 class MonitorCallback(BaseCallback):
-    """Every ``config.monitor_every`` agent steps, runs the current policy (deterministic, as it will be
-    evaluated) on the monitoring seeds (:attr:`RunConfig.monitor_seed_range`, held out from training and
+    """Every ``config.monitor_every`` agent steps, runs the current policy (deterministic, through the same
+    numpy :class:`~agents.actor.Actor` as the final evaluation) on the monitoring seeds (:attr:`RunConfig.monitor_seed_range`, held out from training and
     apart from the evaluation seeds) and logs each of the env's episode metrics, averaged over the seeds, as
     ``monitor/<metric>``; the expert's values on the same seeds are logged once as ``monitor/expert_<metric>``
     so the two curves can be compared.
@@ -43,10 +43,12 @@ class MonitorCallback(BaseCallback):
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next:
             self._next += self.config.monitor_every
-            from agents.policy import TrainedController
+            from agents.controller import TrainedController, actor_of
 
-            model, config = self.model, self.config
-            metrics = self._metrics(lambda spec, n=1: TrainedController(model, config, spec, n))
+            config = self.config
+            state = {name: tensor.detach().cpu().numpy() for name, tensor in self.model.policy.state_dict().items()}
+            actor = actor_of(config, state, "the policy being trained")
+            metrics = self._metrics(lambda spec, n=1: TrainedController(actor, config, spec, n))
             for key, value in metrics.items():
                 self.logger.record(f"monitor/{key}", value)
         return True

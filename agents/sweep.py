@@ -298,7 +298,7 @@ def is_finished(run_dir: Path) -> bool:
 
     :param run_dir: the trial's run directory
     """
-    from agents.policy import MODEL_FILE
+    from agents.controller import MODEL_FILE
 
     return (run_dir / MODEL_FILE).is_file() and (run_dir / "evaluation.json").is_file()
 

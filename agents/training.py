@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import re
 from pathlib import Path
 
@@ -15,26 +14,11 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 from agents import hyperparameters
 from agents.algorithms import ALGORITHMS, OFF_POLICY
 from agents.checkpoints import CheckpointError, record, remove, verify
-from agents.config import RunConfig
-from agents.policy import MODEL_FILE
-from uavgym.wrappers.residual import ResidualWrapper
+from agents.config import RunConfig, make_env
+from agents.controller import MODEL_FILE
 
 CHECKPOINT_DIR = "checkpoints"
 CHECKPOINT_PREFIX = "model"
-
-
-def make_env(config: RunConfig, scenario: str | None = None) -> gym.Env:
-    """The env a run trains on: the plain env, wrapped in the residual wrapper for residual runs."""
-    env = gym.make(config.env_id, scenario=scenario or config.train_scenario)
-    overrides = {k: v for k, v in (("error_scale", config.error_scale), ("error_shape", config.error_shape)) if v is not None}
-    if overrides:
-        reward = dataclasses.replace(env.unwrapped.default_reward, **overrides)
-        env = gym.make(config.env_id, scenario=scenario or config.train_scenario, reward=reward)
-    if config.residual:
-        env = ResidualWrapper(
-            env, expert=config.expert_target, beta=config.beta, action_repeat=config.action_repeat
-        )
-    return env
 
 
 def make_training_vec_env(config: RunConfig) -> VecEnv:

@@ -62,7 +62,7 @@ def training_task(env_id: str, residual: bool, expert: str, seed: int, out: str,
 
     torch.set_num_threads(1)
     from agents.config import RunConfig
-    from agents.policy import controller_factory
+    from agents.controller import controller_factory
     from agents.training import train
     from baselines import EXPERTS
     from uavgym.control import resolve

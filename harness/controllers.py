@@ -1,7 +1,7 @@
 """Controller names of a command line resolved to factories, and the labels their table rows get.
 
 A name is an expert of the env (:data:`baselines.EXPERTS`), a training run directory (loaded through
-:func:`agents.policy.controller_factory`, so ``agents`` and torch are imported only then), or a custom
+:func:`agents.controller.controller_factory`, so ``agents`` and torch are imported only then), or a custom
 controller as ``module:Class`` or ``file.py:Class`` (a factory ``(spec, num_envs) -> Controller``).
 """
 
@@ -29,7 +29,7 @@ def resolve_controllers(env_id: str, names: Sequence[str]) -> dict[str, Controll
             factories.append(resolve(table[name]))
         elif Path(name).is_dir():
             from agents.config import RunConfig
-            from agents.policy import controller_factory
+            from agents.controller import controller_factory
 
             trained_on = RunConfig.load(name).env_id
             if trained_on != base_env_id(env_id):

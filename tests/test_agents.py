@@ -14,8 +14,10 @@ import agents.training
 import train as train_script
 from agents.algorithms import SAC
 from agents.config import RunConfig
-from agents.policy import TrainedController, load_model
-from agents.training import latest_checkpoint, make_env, train
+from agents.config import make_env
+from agents.controller import TrainedController
+from agents.policy import load_model
+from agents.training import latest_checkpoint, train
 from baselines.quadrotor_attitude import FiniteTimeBackstepping
 
 ENV_ID = "uavgym/QuadrotorAttitude-v0"
@@ -160,20 +162,25 @@ def test_loaded_controller_acts_like_the_model_in_the_training_env(trained):
     env = make_env(config, scenario="randomized")  # the residual wrapper the model trained in
     plain = plain_env("randomized")
     spec = plain.unwrapped.control_spec
-    controller = agents.load(run_dir, spec)
+    controller = agents.load(run_dir, spec)  # the numpy actor of model.zip
+    exact = TrainedController(model, config, spec)  # the same controller on SB3's predict
     assert isinstance(controller, TrainedController)
     obs, _ = env.reset(seed=3)
     plain.reset(seed=3)
     controller.reset(seed=3)
+    exact.reset(seed=3)
     biggest = 0.0
     for _ in range(150):
         a, _ = model.predict(obs, deterministic=True)
         biggest = max(biggest, float(np.max(np.abs(a))))
-        u = controller.act(plain.unwrapped.measurement)[0]
+        u = exact.act(plain.unwrapped.measurement)[0]
         obs, _, terminated, truncated, info = env.step(a)
         # the controller's torque is the expert's plus the model's deterministic correction, exactly
         np.testing.assert_array_equal(u, info["expert_input"] + info["residual_input"])
         np.testing.assert_array_equal(u, info["expert_input"] + config.beta * np.asarray(a, float) * TAU_BAR)
+        # and the numpy actor's, to the float32 rounding of SB3's network
+        np.testing.assert_allclose(controller.act(plain.unwrapped.measurement)[0], u, rtol=0,
+                                   atol=1e-6 * config.beta * np.max(TAU_BAR))
         _, _, _, _, plain_info = plain.step(np.clip(spec.normalize(u), -1, 1).astype(np.float32))
         np.testing.assert_array_equal(plain_info["attitude"], info["attitude"])
         assert not (terminated or truncated)
@@ -306,7 +313,9 @@ def test_pure_rl_trains_and_loads(tmp_path):
         m = env.unwrapped.measurement
         u = controller.act(m)[0]
         a, _ = model.predict(spec.observe(m)[0], deterministic=True)
-        np.testing.assert_array_equal(u, spec.denormalize(np.clip(np.asarray(a, float), -1, 1)))
+        # the numpy actor's action, to the float32 rounding of SB3's network
+        np.testing.assert_allclose(u, spec.denormalize(np.clip(np.asarray(a, float), -1, 1)), rtol=0,
+                                   atol=1e-6 * np.max(spec.input_high))
         _, _, terminated, _, _ = env.step(np.clip(spec.normalize(u), -1, 1).astype(np.float32))
         if terminated:
             break
@@ -481,7 +490,7 @@ def test_trained_controller_refuses_a_model_of_the_wrong_kind():
 @pytest.mark.parametrize("env_id", ["uavgym/QuadrotorAttitude-v0", "uavgym/QuadrotorTrajectory-v0", "uavgym/QuadrotorDelay-v0",
                                     "uavgym/SlungLoad-v0", "uavgym/FixedWingAttitude-v0"])
 def test_reward_overrides_reach_every_env(env_id):
-    from agents.training import make_env
+    from agents.config import make_env
 
     config = RunConfig(env_id=env_id, residual=False, error_scale=0.123, error_shape="exponential")
     config.validate()  # fills in the env's default scenario

@@ -24,8 +24,10 @@ import train as train_script
 from agents.algorithms import ALGORITHMS, policy_kwargs_for
 from agents.checkpoints import MANIFEST, CheckpointError, verify
 from agents.config import RunConfig
-from agents.policy import TrainedController, build_policy, load_policy, policy_architecture
-from agents.training import CheckpointEvery, checkpoint_to_resume, make_env, save_checkpoint
+from agents.config import make_env
+from agents.controller import TrainedController
+from agents.policy import build_policy, load_policy, policy_architecture
+from agents.training import CheckpointEvery, checkpoint_to_resume, save_checkpoint
 
 ENV_ID = "uavgym/QuadrotorAttitude-v0"
 SMALL = {
@@ -134,13 +136,14 @@ def test_loaded_policy_acts_like_sb3_load(runs, algo):
     assert actions.shape == (len(obs), 3) and np.ptp(actions, axis=0).min() > 0.1  # the actions do vary
     fresh, _ = build_policy(config).predict(obs, deterministic=True)
     assert not np.allclose(fresh, actions)  # the equality above needed the file's weights
-    # and the controller acts as one built on SB3's load
+    # and the controller (numpy actor) acts as one built on SB3's load, to float32 rounding of the action
     env = gym.make(ENV_ID, scenario="randomized")
     controller, today = agents.load(runs[algo], spec()), TrainedController(reference, config, spec())
     env.reset(seed=4)
+    tolerance = 1e-6 * config.beta * np.max(controller.u_max)
     for _ in range(50):
         u = controller.act(env.unwrapped.measurement)
-        np.testing.assert_array_equal(u, today.act(env.unwrapped.measurement))
+        np.testing.assert_allclose(u, today.act(env.unwrapped.measurement), rtol=0, atol=tolerance)
         env.step(np.clip(controller.spec.normalize(u[0]), -1, 1).astype(np.float32))
 
 
@@ -163,7 +166,8 @@ def test_a_payload_in_any_serialized_entry_never_runs(runs, algo, tmp_path):
         run_dir = copy_run(source, tmp_path / key, {"data": json.dumps(poisoned).encode()})
         controller = agents.load(run_dir, spec())
         assert not marker.exists(), f"the payload in {key} ran"
-        np.testing.assert_array_equal(controller.model.predict(obs, deterministic=True)[0], expected)
+        # float32 rounding of SB3's predict on observations up to 30 (tests/test_actor.py)
+        np.testing.assert_allclose(controller.model.predict(obs, deterministic=True)[0], expected, rtol=0, atol=3e-5)
         # the payload is live: SB3's own load runs it
         with contextlib.suppress(Exception):
             ALGORITHMS[algo].load(run_dir / "model.zip", device="cpu")

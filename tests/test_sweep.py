@@ -10,7 +10,8 @@ import pytest
 
 pytest.importorskip("ray")
 
-from agents.policy import controller_factory, load_policy  # noqa: E402
+from agents.controller import controller_factory
+from agents.policy import load_policy  # noqa: E402
 from agents.sweep import Distribution, build_parser, expand, is_finished, main, shared_cpus, trials_from_args  # noqa: E402
 from agents.training import train  # noqa: E402
 from baselines import EXPERTS  # noqa: E402

@@ -281,7 +281,8 @@ def test_training_vec_env_is_the_dummy_vec_env_of_monitored_envs(residual, monke
 
     import uavgym.scenarios.quadrotor_attitude as scenarios
     from agents.config import RunConfig
-    from agents.training import make_env, make_training_vec_env
+    from agents.config import make_env
+    from agents.training import make_training_vec_env
 
     monkeypatch.setitem(scenarios.SCENARIOS, "short-randomized", SHORT_RANDOM)
     config = RunConfig(n_envs=3, seed=4, residual=residual, train_scenario="short-randomized", beta=0.5)
