@@ -27,22 +27,27 @@ from uavgym.vector.base import BatchVectorEnv
 
 
 def _copy_infos(infos: dict[str, Any], num_envs: int) -> list[dict[str, Any]]:
-    """A gymnasium vector info as one dict per copy (scalars as Python numbers, as the single env gives them)."""
-    out: list[dict[str, Any]] = [{} for _ in range(num_envs)]
+    """A gymnasium vector info as one dict per copy (scalars as Python numbers, as the single env gives them;
+    an array entry's row ``i`` as copy ``i``'s array, a view of one copy of the vector's array, so a copy's
+    info stays as it was when later steps reuse the vector env's buffers)."""
+    keys, columns, partial = [], [], []
     for key, value in infos.items():
         if key.startswith("_") or key in ("final_obs", "final_info"):
             continue
-        rows = np.flatnonzero(infos[f"_{key}"])
         if value.ndim == 1 and value.dtype != object:
             items = value.tolist()  # Python floats and bools, like ndarray.item()
-            for i in rows:
-                out[i][key] = items[i]
-        elif value.ndim == 1:
-            for i in rows:
-                out[i][key] = value[i]
         else:
-            for i in rows:
-                out[i][key] = value[i].copy()
+            items = list(value if value.ndim == 1 else value.copy())
+        present = infos[f"_{key}"]
+        if present.all():
+            keys.append(key)
+            columns.append(items)
+        else:
+            partial.append((key, items, np.flatnonzero(present)))
+    out = [dict(zip(keys, row)) for row in zip(*columns)] if keys else [{} for _ in range(num_envs)]
+    for key, items, rows in partial:
+        for i in rows:
+            out[i][key] = items[i]
     return out
 
 
