@@ -93,7 +93,7 @@ def test_every_module_class_string_names_the_module_that_defines_the_class(targe
 
 
 @pytest.mark.parametrize("env_id", ["uavgym/QuadrotorAttitude-v0", "uavgym/FixedWingAttitude-v0",
-                                    "uavgym/QuadrotorDelay-v0", "uavgym/SlungLoad-v0"])
+                                    "uavgym/QuadrotorDelay-v0", "uavgym/SlungLoad-v0", "uavgym/QuadrotorTrajectory-v0"])
 def test_a_compiled_expert_refuses_a_measurement_of_other_copies_in_one_line(env_id):
     env = gym.make(env_id)
     env.reset(seed=0)

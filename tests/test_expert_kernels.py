@@ -616,3 +616,186 @@ def test_delay_python_source_of_the_kernel_is_what_runs_without_numba():
         out.append(rollout(env, controller, seed=7))
     assert out[0]["steps"] == out[1]["steps"] > 100
     assert_close(out[0]["applied_input"], out[1]["applied_input"], "applied_input")
+
+
+# ---------------------------------------------------------------- paper 003: NPBSSM and its four rivals
+
+from baselines import quadrotor_6dof as q6  # noqa: E402
+from baselines.quadrotor_6dof.dual_loop import (  # noqa: E402
+    MIN_VERTICAL_FRACTION, MAX_TILT_COMMAND, allocate_thrusts, attitude_from_virtual,
+)
+from uavgym.angles import wrap_angle  # noqa: E402
+from uavgym.effects.saturation import saturate  # noqa: E402
+from uavgym.plants.quadrotor_6dof import gyroscopic_terms  # noqa: E402
+from uavgym.scenarios.quadrotor_6dof import SCENARIOS as TR_SCENARIOS  # noqa: E402
+
+TR_ID = "uavgym/QuadrotorTrajectory-v0"
+TR_CONTROLLERS = (q6.NPBSSM, q6.ITBSSM, q6.ABS, q6.EVBSSM, q6.CLBS)
+TR_SLIDING = (q6.NPBSSM, q6.ITBSSM)
+"""The two whose closed loops amplify last-bit differences (see test_6dof_rollout_matches_numpy)."""
+
+
+def numpy_dual_loop_act(c, m):
+    """One ``act`` of a DualLoopController ``c`` in numpy, the steps 1-5 of the baselines.quadrotor_6dof.dual_loop
+    docstring: the observer's ``update``, the channel laws' ``start`` / ``command`` / ``advance``, the envelope,
+    attitude_from_virtual, the AttitudeCommandFilter's ``step``, the gyroscopic inversion and allocate_thrusts."""
+    p, dt = c.model, c.spec.dt
+    y, ref = m.y, m.reference
+    start = c._restarts.take(m.first)
+    d_hat = np.zeros((c.num_envs, 6))
+    if c.observer is not None:
+        d_hat = c.observer.update(dt, y, m.last_input, start, p)
+    e_p, e_p_dot = y[:, 0:3] - ref[:, 0, 0:3], y[:, 6:9] - ref[:, 1, 0:3]
+    c.position_law.start(start, e_p, e_p_dot)
+    a_raw = c.position_law.command(dt, m.t, e_p, e_p_dot, ref[:, 2, 0:3], d_hat[:, 0:3])
+    c.a_raw = a_raw
+    center, half = 0.5 * (c.envelope[0] + c.envelope[1]), 0.5 * (c.envelope[1] - c.envelope[0])
+    a = center + saturate(a_raw - center, half)
+    c.position_law.advance(dt, a != a_raw)
+    u = p.mass * a
+    u[:, 2] = np.maximum(u[:, 2] + p.mass * p.gravity, MIN_VERTICAL_FRACTION * p.mass * p.gravity)
+    psi_d = ref[:, 0, 3]
+    phi_d, theta_d, _ = attitude_from_virtual(u, psi_d)
+    tilt = saturate(np.stack([phi_d, theta_d], axis=1), MAX_TILT_COMMAND)
+    U1 = u[:, 2] / (np.cos(tilt[:, 0]) * np.cos(tilt[:, 1]))
+    f, f_dot, f_ddot = c.command_filter.step(dt, tilt, start)
+    att_ref = np.concatenate([f, psi_d[:, None]], axis=1)
+    att_ref_dot = np.concatenate([f_dot, ref[:, 1, 3:4]], axis=1)
+    att_ref_ddot = np.concatenate([f_ddot, ref[:, 2, 3:4]], axis=1)
+    c.last_attitude_command[:] = att_ref
+    e_a = y[:, 3:6] - att_ref
+    e_a[:, 2] = wrap_angle(e_a[:, 2])
+    e_a_dot = y[:, 9:12] - att_ref_dot
+    c.attitude_law.start(start, e_a, e_a_dot)
+    alpha = c.attitude_law.command(dt, m.t, e_a, e_a_dot, att_ref_ddot, d_hat[:, 3:6])
+    c.attitude_law.advance(dt, np.zeros(alpha.shape, dtype=bool))
+    torque = p.J * (alpha - gyroscopic_terms(y[:, 9:12], p.J))
+    return allocate_thrusts(np.concatenate([U1[:, None], torque], axis=1), p)
+
+
+def tr_pair(cls, spec, n):
+    return cls(spec, n), type(f"Numpy{cls.__name__}", (cls,), {"act": numpy_dual_loop_act})(spec, n)
+
+
+def tr_state(c):
+    out = dict(position=c.position_law.kernel_state(), attitude=c.attitude_law.kernel_state(),
+               filter_c=c.command_filter.c, filter_c_dot=c.command_filter.c_dot,
+               attitude_command=c.last_attitude_command, fresh=c._restarts.pending)
+    if c.observer is not None:
+        out.update(xi=c.observer.xi, estimate=c.observer.estimate, previous=c.observer._previous)
+    return out
+
+
+def assert_same_tr_state(compiled, reference, what):
+    sc, sr = tr_state(compiled), tr_state(reference)
+    for key in sr:
+        assert_close(sc[key], sr[key], f"{what}: {key}")
+
+
+@pytest.mark.parametrize("cls", TR_CONTROLLERS, ids=lambda c: c.__name__)
+@pytest.mark.parametrize("scenario", ["paper-nominal", "randomized"])
+def test_6dof_each_act_matches_numpy_along_an_episode(cls, scenario):
+    """Every act of a whole episode of the numpy controller (the saturating climb of ``paper-nominal``, the
+    model mismatch of ``randomized``): the compiled one, started from
+    the numpy one's state before each act, gives its thrusts and its new state to 1e-12.
+
+    One exception, measured: the position law holds its integral where ``a != a_raw``, and inside the envelope
+    ``center + (a_raw - center)`` gives back ``a_raw`` or misses it by rounding (~10 % of the channel-steps), so
+    a last-bit difference of a_raw can flip the hold there. Inside the envelope the compiled law state may be
+    either the held or the integrated one; where the envelope clips, it must be the numpy one."""
+    env = gym.make(TR_ID, scenario=scenario)
+    env.reset(seed=7)
+    spec = env.unwrapped.control_spec
+    compiled, reference = tr_pair(cls, spec, 1)
+    center, half = 0.5 * (reference.envelope[0] + reference.envelope[1]), 0.5 * (reference.envelope[1] - reference.envelope[0])
+    for k in range(env.unwrapped.scenario.num_steps):
+        for key, value in tr_state(reference).items():
+            tr_state(compiled)[key][:] = value
+        before = reference.position_law.kernel_state().copy()
+        m = env.unwrapped.measurement
+        u_ref = reference.act(m)
+        what = f"{cls.__name__} on {scenario}, step {k}"
+        assert_close(compiled.act(m), u_ref, f"{what}: thrusts")
+        got, want = compiled.position_law.kernel_state(), reference.position_law.kernel_state()
+        inside = np.abs(reference.a_raw - center) < half
+        if cls.law_class.state_name in ("integral", "theta_hat"):
+            integrated = before + spec.dt * reference.position_law._rate
+            flipped = inside & (np.abs(got - want) > TOL)
+            assert_close(got[flipped], np.where(want == before, integrated, before)[flipped], f"{what}: position")
+            got[flipped] = want[flipped]
+        assert_same_tr_state(compiled, reference, what)
+        _, _, terminated, _, _ = env.step(np.clip(spec.normalize(u_ref[0]), -1, 1).astype(np.float32))
+        assert not terminated
+
+
+@pytest.mark.parametrize("cls", TR_CONTROLLERS, ids=lambda c: c.__name__)
+@pytest.mark.parametrize("scenario", sorted(TR_SCENARIOS))
+def test_6dof_rollout_matches_numpy(cls, scenario):
+    """Full closed-loop rollouts on every scenario. ABS, EVBSSM and CLBS fly the numpy trajectory to 1e-12 (bit
+    for bit, measured). NPBSSM and ITBSSM agree to 1e-12 over the first 0.5 s and then drift apart: their
+    fractional powers sig^a(s) of sliding variables that cross zero (infinite slope there) amplify the last-bit
+    differences between numpy's SIMD ``power``/``tanh`` and the C library's that the kernel calls, ~6 e-folds
+    per second (the first difference above 1e-12 at step 195-288, measured); the runs stay within 0.1 m of each
+    other (measured worst 0.07 m, NPBSSM on ``paper-nominal``) with the same length and termination. With
+    numpy's SIMD routines off (NPY_DISABLE_CPU_FEATURES) the numpy controllers give paper 003's reproduction
+    byte for byte as the kernel does."""
+    out = []
+    for c in tr_pair(cls, gym.make(TR_ID).unwrapped.control_spec, 1):
+        out.append(rollout(gym.make(TR_ID, scenario=scenario), c, seed=7))
+    compiled, reference = out
+    assert compiled["steps"] == reference["steps"] > 100 and compiled["termination"] == reference["termination"]
+    exact = slice(None) if cls not in TR_SLIDING else slice(0, 100)
+    for key, value in reference.items():
+        if isinstance(value, np.ndarray) and value.dtype.kind == "f":
+            assert_close(compiled[key][exact], value[exact], f"{cls.__name__} on {scenario}: {key}")
+    np.testing.assert_allclose(compiled["tracking_error"], reference["tracking_error"], rtol=0, atol=0.1)
+
+
+@pytest.mark.parametrize("cls", TR_CONTROLLERS, ids=lambda c: c.__name__)
+def test_6dof_batch_with_resets_matches_numpy(cls):
+    """Autoresets, masked resets and a reset of all (:func:`fly_with_resets`): the thrusts and every internal
+    state (laws, filter, observer) agree at every step."""
+    def check(compiled, reference, u, u_ref, k):
+        assert_close(u, u_ref, f"{cls.__name__}, step {k}: thrusts")
+        assert_close(compiled.disturbance_estimate, reference.disturbance_estimate, f"step {k}: d_hat")
+        assert_same_tr_state(compiled, reference, f"{cls.__name__}, step {k}")
+
+    assert fly_with_resets(TR_ID, "randomized", lambda spec, n: tr_pair(cls, spec, n), check) > 5
+
+
+@pytest.mark.parametrize("cls", TR_CONTROLLERS, ids=lambda c: c.__name__)
+def test_6dof_python_source_of_the_kernel_is_what_runs_without_numba(cls):
+    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled controller's trajectory."""
+    out = []
+    for use_kernel in (True, False):
+        env = gym.make(TR_ID, scenario="paper")
+        controller = cls(env.unwrapped.control_spec, 1)
+        controller.use_kernel = use_kernel
+        out.append(rollout(env, controller, seed=7))
+    assert out[0]["steps"] == out[1]["steps"] > 100
+    for key in ("applied_input", "tracking_error", "estimate"):
+        if key in out[1]:
+            assert_close(out[0][key], out[1][key], key)
+
+
+def test_6dof_exact_zeros_saturation_and_non_finite_readings_match_numpy():
+    """Exact zeros (sign 0, 0 ** a: hover on the reference), the acceleration envelope and tilt clip (a far
+    reference), thrust desaturation, and a NaN reading, over 30 acts of each controller."""
+    spec = gym.make(TR_ID).unwrapped.control_spec
+    n = 4
+    y = np.zeros((n, 12))
+    y[1, :3] = [8.0, -6.0, -5.0]  # far from the reference: the envelope and the tilt clip act
+    y[2, 3:6], y[2, 9:12] = [0.3, -0.2, 3.0], [2.0, -1.0, 4.0]  # large attitude error: the mixer desaturates
+    y[3, 4] = np.nan
+    ref = np.zeros((n, 3, 4))
+    for cls in TR_CONTROLLERS:
+        compiled, reference = tr_pair(cls, spec, n)
+        yk = y.copy()
+        for k in range(30):
+            m = Measurement(t=np.full(n, 0.005 * k), y=yk, reference=ref, last_input=np.full((n, 4), 4.9),
+                            first=np.array([k == 0, False, k == 10, False]))
+            with np.errstate(all="ignore"):
+                u_ref = reference.act(m)
+                u = compiled.act(m)
+            np.testing.assert_allclose(u, u_ref, rtol=0, atol=TOL, equal_nan=True, err_msg=f"{cls.__name__} {k}")
+            yk = yk + [0.0, 0.0, 0.0, 0.001, -0.002, 0.0, 0.0, 0.0, 0.0, 0.01, 0.0, -0.01]
