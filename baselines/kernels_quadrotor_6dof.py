@@ -71,12 +71,16 @@ def signed_power(x, a):
 
 @njit
 def smooth_power(s, gamma, v):
-    """q(s) = s^2 / (s^2 + v) sig^(1-gamma)(s) and q'(s), as :func:`baselines.quadrotor_6dof.npbssm._smooth_power`."""
+    """q(s) = s^2 / (s^2 + v) sig^(1-gamma)(s), as :func:`baselines.quadrotor_6dof.npbssm._smooth_power`."""
+    return sign(s) * power(abs(s), 3.0 - gamma) / (s * s + v)
+
+
+@njit
+def smooth_power_slope(s, gamma, v):
+    """q'(s) of :func:`smooth_power`, as :func:`baselines.quadrotor_6dof.npbssm._smooth_power`."""
     a = abs(s)
     den = s * s + v
-    q = sign(s) * power(a, 3.0 - gamma) / den
-    dq = (3.0 - gamma) * power(a, 2.0 - gamma) / den - 2.0 * power(a, 4.0 - gamma) / (den * den)
-    return q, dq
+    return (3.0 - gamma) * power(a, 2.0 - gamma) / den - 2.0 * power(a, 4.0 - gamma) / (den * den)
 
 
 @njit
@@ -88,13 +92,11 @@ def npbssm(e, e_dot, r_ddot, d_hat, integral, g):
     sig_a = signed_power(e, alpha)
     s1 = k1 * e + k2 * integral
     s1_dot = k1 * e_dot + k2 * sig_a
-    q1, dq1 = smooth_power(s1, gamma, v1)
-    s2d = -c * (lambda1 * signed_power(s1, 1.0 + gamma) + q1)
-    ds2d = -c * (lambda1 * (1.0 + gamma) * power(abs(s1), gamma) + dq1)
+    s2d = -c * (lambda1 * signed_power(s1, 1.0 + gamma) + smooth_power(s1, gamma, v1))
+    ds2d = -c * (lambda1 * (1.0 + gamma) * power(abs(s1), gamma) + smooth_power_slope(s1, gamma, v1))
     s2d_dot = ds2d * s1_dot
     s2 = s1_dot - s2d
-    q2, _ = smooth_power(s2, gamma, v2)
-    reach = -c * (lambda2 * signed_power(s2, 1.0 + gamma) + q2)
+    reach = -c * (lambda2 * signed_power(s2, 1.0 + gamma) + smooth_power(s2, gamma, v2))
     v = (r_ddot - d_hat - (k2 * alpha / k1) * power(abs(e), alpha - 1.0) * e_dot
          + (s2d_dot - s1 + reach) / k1)
     return v, sig_a
