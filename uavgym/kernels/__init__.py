@@ -78,7 +78,7 @@ def _stamp_caches_with_every_source() -> None:
     CacheImpl._locator_classes[:0] = stamped
 
 
-def njit(fn: Callable) -> Callable:
+def njit(fn: Callable | None = None, *, inline: bool = False) -> Callable:
     """``numba.njit`` with the settings every uavgym kernel uses, or ``fn`` itself when kernels are off.
 
     IEEE arithmetic (no ``fastmath``: no reassociation, no fused multiply-add), so the compiled function does
@@ -86,13 +86,21 @@ def njit(fn: Callable) -> Callable:
     or nan, as in numpy, instead of raising); ``cache=True`` so a process compiles it once per machine;
     ``nogil=True`` so a caller may run copies on several threads. With kernels off (:func:`enabled`) the
     source runs as plain Python, the same arithmetic, slower; :func:`python_of` gives that source either way.
+
+    ``inline=True`` (as ``@njit(inline=True)``): numba inlines the function into every compiled caller (at its
+    IR level; called from Python it runs as any kernel). A compiled call of a function that takes arrays costs
+    an atomic reference-count increment and decrement per array argument, more than the arithmetic of a small
+    per-copy function; inlined, it costs nothing, and the caller takes longer to compile.
     """
+    if fn is None:
+        return lambda f: njit(f, inline=inline)
     if not enabled():
         return fn
     import numba
 
     _stamp_caches_with_every_source()
-    return numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")(fn)
+    return numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy",
+                      inline="always" if inline else "never")(fn)
 
 
 def python_of(kernel: Callable) -> Callable:

@@ -30,15 +30,16 @@ from uavgym.plants import fixed_wing as plant
 from uavgym.plants import fixed_wing_model as model
 
 
-_relative_wind = njit(plant.relative_wind)
-_wind_axis_angles = njit(plant.wind_axis_angles)
-_throttle = njit(plant.throttle)
-_rates = njit(plant.rates)
-_isa_density = njit(plant.isa_density)
-_g1_terms = njit(model.g1_terms)
-_f1_terms = njit(model.f1_terms)
-_aero_moment_terms = njit(model.aero_moment_terms)
-_f2_terms = njit(model.f2_terms)
+_inline = njit(inline=True)
+_relative_wind = _inline(plant.relative_wind)
+_wind_axis_angles = _inline(plant.wind_axis_angles)
+_throttle = _inline(plant.throttle)
+_rates = _inline(plant.rates)
+_isa_density = _inline(plant.isa_density)
+_g1_terms = _inline(model.g1_terms)
+_f1_terms = _inline(model.f1_terms)
+_aero_moment_terms = _inline(model.aero_moment_terms)
+_f2_terms = _inline(model.f2_terms)
 
 TRUTH_SIZE = 37
 """Length of one copy's row written by :func:`observe`."""
@@ -48,10 +49,13 @@ RATE_STEP = 1e-6
 
 
 # Copies are addressed by their row in the batch arrays (no per-copy array views: in a compiled loop a view
-# costs as much as the arithmetic it serves); ``E`` is a scratch (2, 3) array: row 0 the gust, row 1 d2.
+# costs as much as the arithmetic it serves); ``E`` is a scratch (2, 3) array: row 0 the gust, row 1 d2. Every
+# per-copy function is inlined into the batch loops that call it (``njit(inline=True)``: a compiled call would
+# cost an atomic reference-count update per array argument, more than the arithmetic), and written so that each
+# has few call sites (the RK4 stages are one loop), which keeps the inlined loops quick to compile.
 
 
-@njit
+@_inline
 def derivatives(x, row, moment, m_row, E, P, K, Ji, out, out_row):
     """:func:`uavgym.plants.fixed_wing.derivatives` (autothrottle thrust) of the state ``x[row]`` (12,) with the
     moment ``moment[m_row]`` (3,), the gust ``E[0]`` and d2 ``E[1]`` into ``out[out_row]``; ``P`` / ``K`` the
@@ -65,7 +69,7 @@ def derivatives(x, row, moment, m_row, E, P, K, Ji, out, out_row):
         out[out_row, c] = r[c]
 
 
-@njit
+@_inline
 def gust_at(s, i, wind, gust, duration, E):
     """The body-axis gust ``E[0]`` (m/s) of copy ``i`` at time ``s`` (s): the held Dryden gust ``wind`` (3,) plus
     the 1-cosine gust A (1 - cos(2 pi (s - t0) / T)) / 2 inside it (``gust[i]`` = (A_u, A_v, A_w, t0), T =
@@ -79,7 +83,7 @@ def gust_at(s, i, wind, gust, duration, E):
         E[0, k] = wind[k] + gust[i, k] * shape if duration > 0.0 else wind[k]
 
 
-@njit
+@_inline
 def d2_at(s, i, sines, steps, step_time, has_step, E):
     """Paper 001's d2 ``E[1]`` (rad/s^2) of copy ``i`` at time ``s`` (s): sum_j a_j sin(w_j s + phi_j) over its
     sinusoids ``sines[i]`` (S, 3, 3) (rows amplitude, frequency, phase;
@@ -94,42 +98,38 @@ def d2_at(s, i, sines, steps, step_time, has_step, E):
         E[1, k] = total
 
 
-@njit
+@_inline
 def integrate(x, i, moment, wind, gust, duration, sines, steps, step_time, has_step, t0, period, substeps, P, K,
               Ji, out, W, E):
     """Copy ``i`` over one control period: ``substeps`` RK4 steps from ``x[i]`` at time ``t0`` (s) with
     ``moment[i]`` and the Dryden gust ``wind`` (3,) held (:func:`uavgym.integrators.integrate_zoh`'s
     arithmetic; the effects of :func:`gust_at` and :func:`d2_at` at each stage's time), into ``out[i]``; ``W``
-    scratch (6, 12)."""
+    scratch (6, 12): row 0 the state, row 1 a stage's state x + a k, rows 2-5 the stage derivatives k1-k4."""
     h = period / substeps
     sixth = h / 6.0
     for c in range(12):
         W[0, c] = x[i, c]
     for step in range(substeps):
         tau = step * h
-        gust_at(t0 + tau, i, wind, gust, duration, E)
-        d2_at(t0 + tau, i, sines, steps, step_time, has_step, E)
-        derivatives(W, 0, moment, i, E, P, K, Ji, W, 2)
-        for c in range(12):
-            W[1, c] = W[0, c] + 0.5 * h * W[2, c]
-        gust_at(t0 + (tau + 0.5 * h), i, wind, gust, duration, E)
-        d2_at(t0 + (tau + 0.5 * h), i, sines, steps, step_time, has_step, E)
-        derivatives(W, 1, moment, i, E, P, K, Ji, W, 3)
-        for c in range(12):
-            W[1, c] = W[0, c] + 0.5 * h * W[3, c]
-        derivatives(W, 1, moment, i, E, P, K, Ji, W, 4)
-        for c in range(12):
-            W[1, c] = W[0, c] + h * W[4, c]
-        gust_at(t0 + (tau + h), i, wind, gust, duration, E)
-        d2_at(t0 + (tau + h), i, sines, steps, step_time, has_step, E)
-        derivatives(W, 1, moment, i, E, P, K, Ji, W, 5)
+        for stage in range(4):  # k_s at x + a_s k_(s-1), a = (0, h/2, h/2, h), the effects at t0 + tau + a_s
+            if stage != 2:  # k2 and k3 share the midpoint's effects
+                s = t0 + tau if stage == 0 else t0 + (tau + (h if stage == 3 else 0.5 * h))
+                gust_at(s, i, wind, gust, duration, E)
+                d2_at(s, i, sines, steps, step_time, has_step, E)
+            row = 0
+            if stage > 0:
+                a = h if stage == 3 else 0.5 * h
+                for c in range(12):
+                    W[1, c] = W[0, c] + a * W[1 + stage, c]
+                row = 1
+            derivatives(W, row, moment, i, E, P, K, Ji, W, 2 + stage)
         for c in range(12):
             W[0, c] = W[0, c] + sixth * (W[2, c] + 2.0 * W[3, c] + 2.0 * W[4, c] + W[5, c])
     for c in range(12):
         out[i, c] = W[0, c]
 
 
-@njit
+@_inline
 def dryden_period(i, state, noise, Phi, chol, out):
     """One control period of copy ``i``'s Dryden filters (:class:`uavgym.effects.turbulence.DrydenTurbulenceState`):
     ``out[i, a] = Phi[a] state[i, a] + chol[a] noise[i, a]`` per axis a, states (N, 3, 2)."""
@@ -139,7 +139,7 @@ def dryden_period(i, state, noise, Phi, chol, out):
                             + (chol[a, j, 0] * noise[i, a, 0] + chol[a, j, 1] * noise[i, a, 1]))
 
 
-@njit
+@_inline
 def dryden_gust(i, has_turbulence, state, sigma, C, wind):
     """The Dryden gust ``wind`` (3,) (m/s) of copy ``i``'s filter states (N, 3, 2), ``sigma[i, a] (C[a] .
     state[i, a])`` (:meth:`uavgym.effects.turbulence.DrydenTurbulenceState.value`); zeros without
@@ -148,13 +148,16 @@ def dryden_gust(i, has_turbulence, state, sigma, C, wind):
         wind[a] = sigma[i, a] * (C[a, 0] * state[i, a, 0] + C[a, 1] * state[i, a, 1]) if has_turbulence else 0.0
 
 
-@njit
+@_inline
 def _wrap(angle):
-    """The angle in [-pi, pi)."""
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+    """The angle in [-pi, pi): (angle + pi) mod 2 pi - pi, the modulo skipped where it changes nothing."""
+    shifted = angle + np.pi
+    if 0.0 <= shifted < 2.0 * np.pi:
+        return shifted - np.pi
+    return shifted % (2.0 * np.pi) - np.pi
 
 
-@njit
+@_inline
 def _attitude(x, row, E):
     """chi1 = (alpha, beta, mu) of the state ``x[row]`` in the gust ``E[0]``."""
     va, alpha, beta = _relative_wind(x[row, 3], x[row, 4], x[row, 5], E[0, 0], E[0, 1], E[0, 2])
@@ -162,7 +165,7 @@ def _attitude(x, row, E):
     return alpha, beta, mu
 
 
-@njit
+@_inline
 def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time, has_step, fault, fault_rate,
             fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0, nominal, W, E,
             out):
@@ -243,7 +246,7 @@ def observe_batch(x, u, t, reference, dryden_state, dryden_sigma, gust, sines, s
                 nominal, W, E, out)
 
 
-@njit
+@_inline
 def observation(y, i, col, reference, last_input, input_low, input_high, obs_scale, fine_scale, out):
     """The float32 observation ``out[i]`` (18,) of copy ``i``'s measurement y = ``y[i, col:col + 6]``:
     [y, chi1d, y_1 - chi1d] / ``obs_scale`` (12), the last input ``last_input[i]`` mapped onto [-1, 1] from
