@@ -38,11 +38,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from uavgym.angles import wrap_angle
 from uavgym.control import ControlSpec, Measurement, Restarts
-from uavgym.kernels import python_of
 from uavgym.effects.saturation import saturate
-from uavgym.plants.quadrotor_6dof import QuadrotorParams, gyroscopic_terms, inputs_to_thrusts, thrust_direction
+from uavgym.kernels import python_of
+from uavgym.plants.quadrotor_6dof import QuadrotorParams, inputs_to_thrusts, thrust_direction
 
 if TYPE_CHECKING:
     from baselines.quadrotor_6dof.npbssm import PredefinedTimeDisturbanceObserver
@@ -155,10 +154,10 @@ class ChannelLaw:
 
     Subclasses implement :meth:`command` (which must not change the law's state) and :meth:`advance`
     (which integrates it over one period in place, holding the channels in ``hold``); :meth:`start`
-    re-initialises the copies in a boolean mask. For the kernel they name their law (``kernel_law``, a key
-    of :data:`baselines.kernels_quadrotor_6dof.LAWS`), the attribute holding their one state (N, 3)
-    (``state_name``; None for a law without state) and any constants of the law that follow their gains in
-    the kernel's gain vector (``kernel_constants``).
+    re-initialises the copies in a boolean mask. They keep their gains dataclass in ``g``. For the kernel
+    they name their law (``kernel_law``, a key of :data:`baselines.kernels_quadrotor_6dof.LAWS`), the
+    attribute holding their one state (N, 3) (``state_name``; None for a law without state) and any
+    constants of the law that follow their gains in the kernel's gain vector (``kernel_constants``).
     """
 
     kernel_law: str = ""
