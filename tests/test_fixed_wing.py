@@ -280,12 +280,14 @@ def test_kept_rows_after_a_partial_reset_are_the_rows_observed_anew():
         envs.step(rng.uniform(-1, 1, (5, 3)).astype(np.float32))
         if k in (4, 5, 9):  # twice in a row, then once
             envs.reset(options={"reset_mask": np.array([k != 9, False, True, False, k == 5])})
-        kept, kept_y = batch.truth(), batch.measurement().y
+        some = np.array([4, 0, 2])  # reset and kept copies, out of order
+        kept, kept_y, kept_some = batch.truth(), batch.measurement().y, batch.truth(some)
         batch._observed_key = None  # forget the kept rows
         fresh, fresh_y = batch.truth(), batch.measurement().y
         assert kept_y.tobytes() == fresh_y.tobytes(), k
         for key in kept:
             assert kept[key].tobytes() == fresh[key].tobytes(), (k, key)
+            assert kept_some[key].tobytes() == fresh[key][some].tobytes(), (k, key)
 
 
 # ---------------------------------------------------------------- the compiled step

@@ -159,10 +159,12 @@ class FixedWingBatch(PlantBatch):
         # evaluated once, here, and looked up by step count
         self._reference_table = sc.reference(np.arange(sc.num_steps + 1) * self.dt)
         # the kernel's rows (truth and measurement) of the state the last step left, valid while ``t`` is the
-        # array they belong to; the copies reset since then are observed again when next asked for
+        # array they belong to (never written: the step's info holds views of them), and those of the copies
+        # reset since then (sorted copies, their rows), observed again when next asked for
         self._observed_now: np.ndarray | None = None
         self._observed_key: np.ndarray | None = None
         self._reset_since: np.ndarray | None = None
+        self._fresh: tuple[np.ndarray, np.ndarray] | None = None
 
     def draw_copy(self, rng: np.random.Generator, row: int) -> None:
         """The initial attitude chi1(0) (the scenario's spread), chi2(0) = 0, at the trim airspeed and altitude."""
@@ -171,12 +173,13 @@ class FixedWingBatch(PlantBatch):
         self.x[row] = plant.state_from_wind_angles(chi0[0], chi0[1], chi0[2], p.trim_airspeed, p.trim_altitude)[0]
 
     def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """:meth:`PlantBatch.reset`; the kept kernel rows of copies ``rows`` are computed again when asked for."""
+        """:meth:`PlantBatch.reset`; the kernel rows of copies ``rows`` are computed again when asked for."""
         rows = np.asarray(rows, dtype=int)
         if rows.size == self.num_envs:
             self._observed_key = None  # every copy anew
         elif rows.size:
-            self._reset_since = rows if self._reset_since is None else np.union1d(self._reset_since, rows)
+            self._reset_since = np.unique(rows) if self._reset_since is None else np.union1d(self._reset_since, rows)
+            self._fresh = None
         super().reset(rngs, rows)
 
     # ---------------------------------------------------------------- what is known
@@ -201,19 +204,31 @@ class FixedWingBatch(PlantBatch):
             self._kernel.observe_batch(*(a[rows] for a in arrays), noise, out, *self._observe_constants)
         return out
 
-    def _observed(self) -> np.ndarray:
-        """The kernel's rows (N, TRUTH_SIZE) of every copy now (:meth:`_observe`), kept from the last step."""
+    def _kernel_rows(self, rows: np.ndarray | slice, columns: slice = slice(None)) -> np.ndarray:
+        """The kernel's rows (:meth:`_observe`; their ``columns``) of copies ``rows`` now, a new array: those the
+        last step left, with the copies reset since then observed again (once, kept until the next step)."""
+        every = isinstance(rows, slice)
+        if every and rows != slice(None):
+            rows, every = np.arange(self.num_envs)[rows], False
         if self._observed_key is not self.t:
-            self._observed_now, self._observed_key = self._observe(slice(None)), self.t
-        elif self._reset_since is not None:
-            self._observed_now = self._observed_now.copy()  # the last step's info holds the old array
-            self._observed_now[self._reset_since] = self._observe(self._reset_since)
-        self._reset_since = None
-        return self._observed_now
+            self._observed_now, self._observed_key, self._reset_since = self._observe(slice(None)), self.t, None
+        out = self._observed_now[:, columns].copy() if every else self._observed_now[rows, columns]
+        if self._reset_since is None:
+            return out
+        if self._fresh is None:
+            self._fresh = (self._reset_since, self._observe(self._reset_since))
+        reset, fresh = self._fresh
+        if every:
+            out[reset] = fresh[:, columns]
+            return out
+        at = np.minimum(np.searchsorted(reset, rows), reset.size - 1)
+        hit = reset[at] == rows
+        out[hit] = fresh[at[hit], columns]
+        return out
 
     def output(self, rows: np.ndarray | slice) -> np.ndarray:
         """y = [sat1(chi1 + n1 + s), p + n2] (n, 6) of copies ``rows`` now (class docstring), noise included."""
-        return self._observed()[rows, 22:28].copy()
+        return self._kernel_rows(rows, slice(22, 28))
 
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, 18) from a measurement only (see the env docstring;
@@ -227,8 +242,8 @@ class FixedWingBatch(PlantBatch):
         return out
 
     def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given: computed for
-        all copies and selected, so a row does not depend on which others are asked for).
+        """Hidden truth for metrics at the current time (of the copies ``rows`` only, if given; each copy's
+        truth is its own, whichever others are asked for).
 
         ``d1`` and ``d2`` are the *lumped* disturbances the observers estimate: the plant's true rates minus
         the controllers' nominal model at the true state, d1 = chi1_dot - f1_0(chi1) - g1(chi1) chi2 and
@@ -236,21 +251,21 @@ class FixedWingBatch(PlantBatch):
         gamma = 0; u the input held now), chi1_dot a central difference along the plant's x_dot
         (:func:`uavgym.kernels.fixed_wing.observe`).
         """
-        out = self._truth_of(self.x, self._observed().copy())
         if rows is None:
-            return out
+            return self._truth_of(self.t.copy(), self.x.copy(), self._kernel_rows(slice(None)))
         rows = np.asarray(rows, dtype=int)
-        return {k: v[rows] for k, v in out.items()}
+        return self._truth_of(self.t[rows], self.x[rows], self._kernel_rows(rows))
 
-    def _truth_of(self, x: np.ndarray, row: np.ndarray) -> dict[str, np.ndarray]:
-        """The truth dict of states ``x`` (N, 12) and the kernel's rows (N, TRUTH_SIZE) (views of a copy of ``x``
-        and of ``row``)."""
-        chi1, state = row[:, 0:3], x.copy()
+    @staticmethod
+    def _truth_of(t: np.ndarray, x: np.ndarray, row: np.ndarray) -> dict[str, np.ndarray]:
+        """The truth dict of times ``t`` (n,), states ``x`` (n, 12) and the kernel's rows ``row`` (n, TRUTH_SIZE),
+        arrays it takes over (its entries are views of them)."""
+        chi1 = row[:, 0:3]
         return {
-            "time": self.t.copy(),
-            "state": state,
+            "time": t,
+            "state": x,
             "chi1": chi1,
-            "chi2": state[:, 9:12],
+            "chi2": x[:, 9:12],
             "output": chi1,
             "reference": row[:, 34:37],
             "tracking_error": row[:, 31:34],
@@ -288,7 +303,7 @@ class FixedWingBatch(PlantBatch):
                 self._step_constants,
             )
         self._observed_now, self._observed_key, self._reset_since = row, self.t, None
-        info = self._truth_of(x_new, row)
+        info = self._truth_of(self.t.copy(), x_new.copy(), row)
         return Period(x_new, applied, sat_mask, code, info, obs, {"output_saturated": row[:, 28:31] > 0.5})
 
     def _quiet(self) -> contextlib.AbstractContextManager:
