@@ -21,6 +21,15 @@ The equations are the docstrings of the numpy classes (:class:`~baselines.quadro
 ``tests/test_expert_kernels.py`` writes the dual loop in numpy from them and checks this kernel against it
 (to 1e-12: numpy's ``power``, ``exp``, ``arctan`` and ``tanh`` are its own SIMD routines where this calls the
 C library's; every sum and product is in numpy's order, and ``|x| ** 0.5`` is a square root as in numpy).
+With numpy's SIMD routines off (``NPY_DISABLE_CPU_FEATURES`` listing the AVX, AVX2/FMA3 and AVX-512 features)
+numpy calls the C library too, and the numpy writing gives paper 003's reproduction byte for byte as this
+kernel does; with them on, NPBSSM's and ITBSSM's closed loops amplify the last-bit differences (their
+fractional powers of sliding variables that cross zero, and the conditional integration's ``a != a_raw``,
+which rounding alone makes true on ~10 % of the unclipped channel-steps), so their runs drift apart by
+millimetres to centimetres over 20 s. ABS, EVBSSM and CLBS fly numpy's trajectories bit for bit.
+
+Cost: ~4-5 us an act at N = 1 (numpy: 125-280 us); at N = 4096 NPBSSM's ~54 scalar ``pow`` / ``tanh`` calls a
+copy cost about what numpy's vectorised ones do (~4 ms an act either way), the rivals half of numpy's.
 """
 
 from __future__ import annotations
@@ -50,7 +59,7 @@ law class's ``kernel_constants`` (CLBS: :data:`~baselines.quadrotor_6dof.rivals.
 OBSERVER_FIELDS = ("iota", "zeta", "eta", "beta", "k_l", "k_r", "l", "r")
 """The layout of the observer's gain vector: these fields of :class:`~baselines.quadrotor_6dof.npbssm.ObserverGains`."""
 
-# layout of the ``params`` vector (see DualLoopController._kernel_args)
+# layout of the ``params`` vector (see DualLoopController._build_kernel_args)
 MASS, GRAVITY, IX, IY, IZ, ARM, DRAG, THRUST_MIN, THRUST_MAX, DT, FILTER_OMEGA, MAX_TILT, MIN_VERTICAL = range(13)
 NUM_PARAMS = 13
 
