@@ -92,7 +92,7 @@ def smooth_power_slope(s, gamma, v):
     return (3.0 - gamma) * power(a, 2.0 - gamma) / den - 2.0 * power(a, 4.0 - gamma) / (den * den)
 
 
-@njit
+@njit(inline=True)
 def npbssm(e, e_dot, r_ddot, d_hat, integral, g):
     """NPBSSM's commanded acceleration v and the integrand sig^alpha(e) of its integral, one channel
     (:class:`~baselines.quadrotor_6dof.npbssm.NPBSSMLaw`)."""
@@ -111,7 +111,7 @@ def npbssm(e, e_dot, r_ddot, d_hat, integral, g):
     return v, sig_a
 
 
-@njit
+@njit(inline=True)
 def itbssm(e, e_dot, r_ddot, integral, g):
     """ITBSSM's v and the integrand sig^rho(e2), one channel (:class:`~baselines.quadrotor_6dof.rivals.ITBSSMLaw`)."""
     c1, c3, rho, k_s, k, phi = g[0], g[2], g[3], g[4], g[5], g[6]
@@ -121,7 +121,7 @@ def itbssm(e, e_dot, r_ddot, integral, g):
     return r_ddot - c1 * e_dot - e - c3 * p - k_s * s - k * clip(s / phi, 1.0), p
 
 
-@njit
+@njit(inline=True)
 def abs_law(e, e_dot, r_ddot, theta_hat, g):
     """ABS's v and the adaptation rate gamma_a e2, one channel (:class:`~baselines.quadrotor_6dof.rivals.ABSLaw`)."""
     c1, c2, gamma_a = g[0], g[1], g[2]
@@ -129,7 +129,7 @@ def abs_law(e, e_dot, r_ddot, theta_hat, g):
     return r_ddot - c1 * e_dot - e - c2 * e2 - theta_hat, gamma_a * e2
 
 
-@njit
+@njit(inline=True)
 def evbssm(e, e_dot, r_ddot, g):
     """EVBSSM's v, one channel (:class:`~baselines.quadrotor_6dof.rivals.EVBSSMLaw`)."""
     c1, c2, k, delta0, a, p, phi = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
@@ -138,7 +138,7 @@ def evbssm(e, e_dot, r_ddot, g):
     return r_ddot - c1 * e_dot - e - c2 * s - k / n * clip(s / phi, 1.0)
 
 
-@njit
+@njit(inline=True)
 def clbs(e, e_dot, r_ddot, rho0, t, g):
     """CLBS's v, one channel, at time ``t`` of the funnel started at rho0
     (:class:`~baselines.quadrotor_6dof.rivals.CLBSLaw`; g[6] is the clip of |e / rho|)."""
@@ -159,7 +159,7 @@ def clbs(e, e_dot, r_ddot, rho0, t, g):
     return r_ddot + ed_d_dot - c2 * e2 - eps / (rho * one)
 
 
-@njit
+@njit(inline=True)
 def law_start(law, e, g):
     """The law state of one channel at the start of an episode (error ``e``): zero, or CLBS's funnel start
     rho0 = rho0_factor |e| + rho0_min."""
@@ -168,7 +168,7 @@ def law_start(law, e, g):
     return 0.0
 
 
-@njit
+@njit(inline=True)
 def law_command(law, e, e_dot, r_ddot, d_hat, state, t, g):
     """(v, rate) of law ``law`` on one channel: the commanded acceleration and the rate of the law state
     (0 for the laws whose state does not integrate, EVBSSM and CLBS)."""
@@ -203,7 +203,7 @@ def maximum(a, b):
     return a if (a >= b or a != a) else b
 
 
-@njit
+@njit(inline=True)
 def observe(i, start, y, last_input, params, og, xi, estimate, previous):
     """The disturbance observer of copy ``i``: xi over the last period under the applied thrusts (unless
     ``start``), then D_hat at the measurement ``y[i]`` into ``estimate[i]`` (zero at a start), and ``y[i]``
