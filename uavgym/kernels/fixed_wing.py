@@ -61,10 +61,10 @@ def derivatives(x, row, moment, m_row, E, P, K, Ji, out, out_row):
     moment ``moment[m_row]`` (3,), the gust ``E[0]`` and d2 ``E[1]`` into ``out[out_row]``; ``P`` / ``K`` the
     airframe's :func:`~uavgym.plants.fixed_wing.aero_constants` / :func:`~uavgym.plants.fixed_wing.throttle_constants`,
     ``Ji`` = J^-1."""
-    va, alpha, beta = _relative_wind(x[row, 3], x[row, 4], x[row, 5], E[0, 0], E[0, 1], E[0, 2])
+    va, alpha, beta, ca, sa, cb, sb = _relative_wind(x[row, 3], x[row, 4], x[row, 5], E[0, 0], E[0, 1], E[0, 2])
     r = _rates(x[row, 3], x[row, 4], x[row, 5], x[row, 6], x[row, 7], x[row, 8], x[row, 9], x[row, 10], x[row, 11],
                moment[m_row, 0], moment[m_row, 1], moment[m_row, 2], E[1, 0], E[1, 1], E[1, 2], va, alpha, beta,
-               _throttle(va, K), _isa_density(-x[row, 2]), P, Ji)
+               ca, sa, cb, sb, _throttle(va, K), _isa_density(-x[row, 2]), P, Ji)
     for c in range(12):
         out[out_row, c] = r[c]
 
@@ -160,8 +160,8 @@ def _wrap(angle):
 @_inline
 def _attitude(x, row, E):
     """chi1 = (alpha, beta, mu) of the state ``x[row]`` in the gust ``E[0]``."""
-    va, alpha, beta = _relative_wind(x[row, 3], x[row, 4], x[row, 5], E[0, 0], E[0, 1], E[0, 2])
-    mu, _ = _wind_axis_angles(alpha, beta, x[row, 6], x[row, 7])
+    _, alpha, beta, ca, sa, cb, sb = _relative_wind(x[row, 3], x[row, 4], x[row, 5], E[0, 0], E[0, 1], E[0, 2])
+    mu, _ = _wind_axis_angles(ca, sa, cb, sb, x[row, 6], x[row, 7])
     return alpha, beta, mu
 
 
@@ -190,8 +190,8 @@ def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time
     d2_at(t, i, sines, steps, step_time, has_step, E)
     for k in range(3):
         out[i, 4 + k], out[i, 7 + k] = E[0, k], E[1, k]
-    va, alpha, beta = _relative_wind(x[i, 3], x[i, 4], x[i, 5], E[0, 0], E[0, 1], E[0, 2])
-    mu, _ = _wind_axis_angles(alpha, beta, x[i, 6], x[i, 7])
+    va, alpha, beta, ca, sa, cb, sb = _relative_wind(x[i, 3], x[i, 4], x[i, 5], E[0, 0], E[0, 1], E[0, 2])
+    mu, _ = _wind_axis_angles(ca, sa, cb, sb, x[i, 6], x[i, 7])
     out[i, 0], out[i, 1], out[i, 2], out[i, 3] = alpha, beta, mu, va
     derivatives(x, i, u, i, E, P, K, Ji, W, 0)
     h = RATE_STEP

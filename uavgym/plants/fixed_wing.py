@@ -186,22 +186,25 @@ class AirData(NamedTuple):
 
 
 def relative_wind(u: np.ndarray, v: np.ndarray, w: np.ndarray, gust_u: np.ndarray, gust_v: np.ndarray,
-                  gust_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(V_a, alpha, beta) of the air-relative velocity [u_r, v_r, w_r] = [u, v, w] - w_gust (module
-    docstring; Beard & McLain eq. 4.9): V_a = |.|, alpha = atan2(w_r, u_r), beta = asin(v_r / V_a).
+                  gust_w: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(V_a, alpha, beta, cos alpha, sin alpha, cos beta, sin beta) of the air-relative velocity
+    [u_r, v_r, w_r] = [u, v, w] - w_gust (module docstring; Beard & McLain eq. 4.9): V_a = |.|,
+    alpha = atan2(w_r, u_r), beta = asin(v_r / V_a), and their cosines and sines from the components,
+    cos alpha = u_r / h, sin alpha = w_r / h, cos beta = h / V_a, sin beta = v_r / V_a with h = sqrt(u_r^2 + w_r^2)
+    (the same numbers as the trigonometric functions of the angles, to rounding, for a fraction of their cost).
     Elementwise."""
     ur, vr, wr = u - gust_u, v - gust_v, w - gust_w
+    h = np.sqrt(ur * ur + wr * wr)
     va = np.sqrt(ur * ur + vr * vr + wr * wr)
-    alpha = np.arctan2(wr, ur)
-    beta = np.arcsin(np.minimum(np.maximum(vr / va, -1.0), 1.0))
-    return va, alpha, beta
+    sb = np.minimum(np.maximum(vr / va, -1.0), 1.0)
+    return va, np.arctan2(wr, ur), np.arcsin(sb), ur / h, wr / h, h / va, sb
 
 
-def wind_axis_angles(alpha: np.ndarray, beta: np.ndarray, phi: np.ndarray, theta: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def wind_axis_angles(ca: np.ndarray, sa: np.ndarray, cb: np.ndarray, sb: np.ndarray, phi: np.ndarray,
+                     theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(mu, gamma) from the last column of C_wn = C_wb C_bn, C_wb = C_bw^T applied to the body components of
-    the down axis, [-sin(theta), sin(phi) cos(theta), cos(phi) cos(theta)] (module docstring). Elementwise."""
-    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
+    the down axis, [-sin(theta), sin(phi) cos(theta), cos(phi) cos(theta)] (module docstring), for the cosines
+    and sines of alpha and beta (:func:`relative_wind`). Elementwise."""
     g0, g1, g2 = -np.sin(theta), np.sin(phi) * np.cos(theta), np.cos(phi) * np.cos(theta)
     c02 = ca * cb * g0 + sb * g1 + sa * cb * g2
     c12 = -ca * sb * g0 + cb * g1 - sa * sb * g2
@@ -216,11 +219,11 @@ def throttle(airspeed: np.ndarray, K: np.ndarray) -> np.ndarray:
 
 
 def rates(u, v, w, phi, theta, psi, p, q, r, moment_l, moment_m, moment_n, d2_p, d2_q, d2_r, airspeed, alpha,
-          beta, thrust, density, P, Ji):
+          beta, ca, sa, cb, sb, thrust, density, P, Ji):
     """x_dot (12 values) of the 6-DOF model (module docstring) for the body velocity ``u, v, w`` (m/s), Euler
     angles (rad), body rates ``p, q, r`` (rad/s), the applied control moments (N m), d2 (rad/s^2), the air
-    data (:func:`relative_wind`), the thrust (N), the density (kg/m^3), ``P`` = :func:`aero_constants` and
-    ``Ji`` = J^-1. The rotations are written out (C_bw of [-D, Y, -L], the last row of C_nb for gravity,
+    data (:func:`relative_wind`: V_a, alpha, beta and their cosines and sines), the thrust (N), the density
+    (kg/m^3), ``P`` = :func:`aero_constants` and ``Ji`` = J^-1. The rotations are written out (C_bw of [-D, Y, -L], the last row of C_nb for gravity,
     C_nb for the position rate) rather than built as matrices. Elementwise."""
     mass, S, b, c = P[0], P[1], P[2], P[3]
     va = airspeed
@@ -229,7 +232,6 @@ def rates(u, v, w, phi, theta, psi, p, q, r, moment_l, moment_m, moment_n, d2_p,
     D = qs * (P[6] + CL**2 / P[7])
     Y = qs * P[8] * beta
     L = qs * CL
-    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
     cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
     mg = mass * GRAVITY
     # F_b = C_bw [-D, Y, -L] + [T, 0, 0] + C_bn [0, 0, m g]
@@ -284,8 +286,8 @@ def throttle_constants(params: FixedWingParams) -> np.ndarray:
 def air_data(x: np.ndarray, gust: np.ndarray) -> AirData:
     """V_a, alpha, beta, mu, gamma (air-relative, module docstring) and rho of states (N, 12) in gusts (N, 3)
     (:func:`relative_wind`, :func:`wind_axis_angles`, :func:`isa_density`)."""
-    va, alpha, beta = relative_wind(x[:, 3], x[:, 4], x[:, 5], gust[:, 0], gust[:, 1], gust[:, 2])
-    mu, gamma = wind_axis_angles(alpha, beta, x[:, 6], x[:, 7])
+    va, alpha, beta, ca, sa, cb, sb = relative_wind(x[:, 3], x[:, 4], x[:, 5], gust[:, 0], gust[:, 1], gust[:, 2])
+    mu, gamma = wind_axis_angles(ca, sa, cb, sb, x[:, 6], x[:, 7])
     return AirData(va, alpha, beta, mu, gamma, isa_density(-x[:, 2]))
 
 
@@ -318,9 +320,9 @@ def derivatives(x: np.ndarray, moment: np.ndarray, gust: np.ndarray, d2: np.ndar
     :param params: airframe
     :param thrust: thrust (N,) (N); None = the autothrottle's (:func:`autothrottle`)
     """
-    va, alpha, beta = relative_wind(x[:, 3], x[:, 4], x[:, 5], gust[:, 0], gust[:, 1], gust[:, 2])
+    va, alpha, beta, ca, sa, cb, sb = relative_wind(x[:, 3], x[:, 4], x[:, 5], gust[:, 0], gust[:, 1], gust[:, 2])
     T = autothrottle(va, params) if thrust is None else thrust
-    return np.stack(rates(*x[:, 3:12].T, *moment.T, *d2.T, va, alpha, beta, T, isa_density(-x[:, 2]),
+    return np.stack(rates(*x[:, 3:12].T, *moment.T, *d2.T, va, alpha, beta, ca, sa, cb, sb, T, isa_density(-x[:, 2]),
                           aero_constants(params), inverse_inertia(params)), axis=1)
 
 
