@@ -66,6 +66,17 @@ def test_nominal_model_agrees_with_the_6dof_plant_on_random_states():
     model2 = fm.f2(chi1, chi2, V, air.density, p) + moment @ fm.g2(p).T
     np.testing.assert_allclose(model2, xd[:, 9:12], rtol=0, atol=1e-10)
     np.testing.assert_allclose(fm.g2(p), np.linalg.inv(p.J), atol=1e-15)
+    # the chain-rule rates of the wind angles (the truth's chi1_dot) are the central difference, in a gust that
+    # changes too
+    gust, gust_rate = rng.normal(0.0, 5.0, (n, 3)), rng.normal(0.0, 3.0, (n, 3))
+    xg = fw.derivatives(x, moment, gust, still, p, thrust=thrust)
+    numeric = (fw.attitude(x + h * xg, gust + h * gust_rate) - fw.attitude(x - h * xg, gust - h * gust_rate)) / (2 * h)
+    va, _, _, ca, sa, cb, sb = fw.relative_wind(*x[:, 3:6].T, *gust.T)
+    relative, relative_rate = x[:, 3:6] - gust, xg[:, 3:6] - gust_rate
+    chain = np.stack(fw.wind_angle_rates(*relative.T, *relative_rate.T, va, ca, sa, cb, sb, x[:, 6], x[:, 7],
+                                         xg[:, 6], xg[:, 7]), 1)
+    assert np.max(np.abs(chain)) > 0.5
+    np.testing.assert_allclose(chain, numeric, rtol=0, atol=1e-8)
 
 
 def test_gusts_enter_through_the_air_relative_velocity():

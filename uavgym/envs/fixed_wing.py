@@ -248,8 +248,8 @@ class FixedWingBatch(PlantBatch):
         ``d1`` and ``d2`` are the *lumped* disturbances the observers estimate: the plant's true rates minus
         the controllers' nominal model at the true state, d1 = chi1_dot - f1_0(chi1) - g1(chi1) chi2 and
         d2 = chi2_dot - f2_0(chi1, chi2) - g2 u (f1_0, f2_0 at the trim airspeed, density and thrust and
-        gamma = 0; u the input held now), chi1_dot a central difference along the plant's x_dot
-        (:func:`uavgym.kernels.fixed_wing.observe`).
+        gamma = 0; u the input held now), chi1_dot along the plant's x_dot by the chain rule
+        (:func:`uavgym.plants.fixed_wing.wind_angle_rates`, :func:`uavgym.kernels.fixed_wing.observe`).
         """
         if rows is None:
             return self._truth_of(self.t.copy(), self.x.copy(), self._kernel_rows(slice(None)))

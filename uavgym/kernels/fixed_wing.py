@@ -33,6 +33,7 @@ from uavgym.plants import fixed_wing_model as model
 _inline = njit(inline=True)
 _relative_wind = _inline(plant.relative_wind)
 _wind_axis_angles = _inline(plant.wind_axis_angles)
+_wind_angle_rates = _inline(plant.wind_angle_rates)
 _throttle = _inline(plant.throttle)
 _rates = _inline(plant.rates)
 _isa_density = _inline(plant.isa_density)
@@ -44,8 +45,6 @@ _f2_terms = _inline(model.f2_terms)
 TRUTH_SIZE = 37
 """Length of one copy's row written by :func:`observe`."""
 
-RATE_STEP = 1e-6
-"""Time step (s) of the central difference that gives the plant's true chi1_dot for the truth."""
 
 
 # Copies are addressed by their row in the batch arrays (no per-copy array views: in a compiled loop a view
@@ -81,6 +80,18 @@ def gust_at(s, i, wind, gust, duration, E):
             shape = 0.5 * (1.0 - math.cos(2.0 * np.pi * z))
     for k in range(3):
         E[0, k] = wind[k] + gust[i, k] * shape if duration > 0.0 else wind[k]
+
+
+@_inline
+def gust_rate(s, i, gust, duration):
+    """The time derivative (m/s^2) of the gust of :func:`gust_at` of copy ``i`` at time ``s`` (s): that of the
+    1-cosine gust, A pi sin(2 pi (s - t0) / T) / T inside it (the Dryden gust is held over the period)."""
+    rate = 0.0
+    if duration > 0.0:
+        z = (s - gust[i, 3]) / duration
+        if z >= 0.0 and z <= 1.0:
+            rate = np.pi * math.sin(2.0 * np.pi * z) / duration
+    return gust[i, 0] * rate, gust[i, 1] * rate, gust[i, 2] * rate
 
 
 @_inline
@@ -149,23 +160,6 @@ def dryden_gust(i, has_turbulence, state, sigma, C, wind):
 
 
 @_inline
-def _wrap(angle):
-    """The angle in [-pi, pi): (angle + pi) mod 2 pi - pi, the modulo skipped where it changes nothing."""
-    shifted = angle + np.pi
-    if 0.0 <= shifted < 2.0 * np.pi:
-        return shifted - np.pi
-    return shifted % (2.0 * np.pi) - np.pi
-
-
-@_inline
-def _attitude(x, row, E):
-    """chi1 = (alpha, beta, mu) of the state ``x[row]`` in the gust ``E[0]``."""
-    _, alpha, beta, ca, sa, cb, sb = _relative_wind(x[row, 3], x[row, 4], x[row, 5], E[0, 0], E[0, 1], E[0, 2])
-    mu, _ = _wind_axis_angles(ca, sa, cb, sb, x[row, 6], x[row, 7])
-    return alpha, beta, mu
-
-
-@_inline
 def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time, has_step, fault, fault_rate,
             fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0, nominal, W, E,
             out):
@@ -183,8 +177,8 @@ def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time
     chi1 + s is at its output limit (3), else 0.0, the tracking error chi1 - chi1d (3) and chi1d (3).
 
     The lumped disturbances: d1 = chi1_dot - f1_0(chi1) - g1(chi1) chi2 and
-    d2 = chi2_dot - f2_0(chi1, chi2) - g2 u, chi1_dot the central difference of chi1 along x_dot over
-    +-:data:`RATE_STEP` (the gust at t +- h, the Dryden gust held).
+    d2 = chi2_dot - f2_0(chi1, chi2) - g2 u, chi1_dot along x_dot by the chain rule
+    (:func:`uavgym.plants.fixed_wing.wind_angle_rates`; the rate of the gust, :func:`gust_rate`).
     """
     gust_at(t, i, wind, gust, duration, E)
     d2_at(t, i, sines, steps, step_time, has_step, E)
@@ -194,14 +188,9 @@ def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time
     mu, _ = _wind_axis_angles(ca, sa, cb, sb, x[i, 6], x[i, 7])
     out[i, 0], out[i, 1], out[i, 2], out[i, 3] = alpha, beta, mu, va
     derivatives(x, i, u, i, E, P, K, Ji, W, 0)
-    h = RATE_STEP
-    for c in range(12):
-        W[1, c] = x[i, c] + h * W[0, c]
-        W[2, c] = x[i, c] - h * W[0, c]
-    gust_at(t + h, i, wind, gust, duration, E)
-    ahead = _attitude(W, 1, E)
-    gust_at(t - h, i, wind, gust, duration, E)
-    behind = _attitude(W, 2, E)
+    gu, gv, gw = gust_rate(t, i, gust, duration)
+    chi1_dot = _wind_angle_rates(x[i, 3] - E[0, 0], x[i, 4] - E[0, 1], x[i, 5] - E[0, 2], W[0, 3] - gu,
+                                 W[0, 4] - gv, W[0, 5] - gw, va, ca, sa, cb, sb, x[i, 6], x[i, 7], W[0, 6], W[0, 7])
     pr, qr, rr = x[i, 9], x[i, 10], x[i, 11]
     f1 = _f1_terms(alpha, beta, mu, nominal[0], nominal[1], nominal[2], 0.0, P0)
     g00, g02, g10, g12, g20, g22 = _g1_terms(alpha, beta)
@@ -220,7 +209,7 @@ def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time
         out[i, 28 + k] = 1.0 if has_output_limit and abs(seen) >= output_limit[k] else 0.0
         out[i, 31 + k] = out[i, k] - reference[i, 0, k]
         out[i, 34 + k] = reference[i, 0, k]
-        out[i, 16 + k] = (_wrap(ahead[k] - behind[k]) / (2 * h) - f1[k]) - g1chi2[k]
+        out[i, 16 + k] = (chi1_dot[k] - f1[k]) - g1chi2[k]
         out[i, 19 + k] = (W[0, 9 + k] - f2[k]) - g2u[k]
         if has_noise:
             noisy = (out[i, k] + noise[i, k]) + s

@@ -212,6 +212,35 @@ def wind_axis_angles(ca: np.ndarray, sa: np.ndarray, cb: np.ndarray, sb: np.ndar
     return np.arctan2(c12, c22), -np.arcsin(np.minimum(np.maximum(c02, -1.0), 1.0))
 
 
+def wind_angle_rates(u_r, v_r, w_r, u_r_dot, v_r_dot, w_r_dot, airspeed, ca, sa, cb, sb, phi, theta, phi_dot,
+                     theta_dot):
+    """(alpha_dot, beta_dot, mu_dot) (rad/s): the time derivatives of :func:`relative_wind`'s alpha and beta and of
+    :func:`wind_axis_angles`' mu, by the chain rule, for the air-relative velocity [u_r, v_r, w_r] (m/s), its
+    rate (m/s^2), V_a and the cosines and sines of alpha and beta, the Euler angles phi, theta and their rates:
+
+        alpha_dot = (u_r w_r' - w_r u_r') / h^2,   beta_dot = (v_r' h^2 - v_r (u_r u_r' + w_r w_r')) / (V_a^2 h),
+        mu_dot = (c22 c12' - c12 c22') / (c12^2 + c22^2)
+
+    with h = sqrt(u_r^2 + w_r^2) = V_a cos(beta), c12, c22 the entries of C_wn that :func:`wind_axis_angles`
+    takes mu from, and c12', c22' their derivatives through alpha_dot, beta_dot, phi_dot, theta_dot.
+    Elementwise."""
+    h = airspeed * cb
+    alpha_dot = (u_r * w_r_dot - w_r * u_r_dot) / (h * h)
+    beta_dot = (v_r_dot * h * h - v_r * (u_r * u_r_dot + w_r * w_r_dot)) / (airspeed * airspeed * h)
+    sf, cf, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+    g0, g1, g2 = -st, sf * ct, cf * ct
+    g0_dot = -ct * theta_dot
+    g1_dot = cf * ct * phi_dot - sf * st * theta_dot
+    g2_dot = -sf * ct * phi_dot - cf * st * theta_dot
+    ca_dot, sa_dot, cb_dot, sb_dot = -sa * alpha_dot, ca * alpha_dot, -sb * beta_dot, cb * beta_dot
+    c12 = -ca * sb * g0 + cb * g1 - sa * sb * g2
+    c22 = -sa * g0 + ca * g2
+    c12_dot = (-(ca_dot * sb + ca * sb_dot) * g0 - ca * sb * g0_dot + cb_dot * g1 + cb * g1_dot
+               - (sa_dot * sb + sa * sb_dot) * g2 - sa * sb * g2_dot)
+    c22_dot = -(sa_dot * g0 + sa * g0_dot) + (ca_dot * g2 + ca * g2_dot)
+    return alpha_dot, beta_dot, (c22 * c12_dot - c12 * c22_dot) / (c12 * c12 + c22 * c22)
+
+
 def throttle(airspeed: np.ndarray, K: np.ndarray) -> np.ndarray:
     """The autothrottle T = clip(T_trim + m k_V (V_ref - V_a), 0, T_max) (N) (our choice, module docstring)
     with ``K`` = :func:`throttle_constants` (T_trim, m, k_V, V_ref, T_max). Elementwise."""
