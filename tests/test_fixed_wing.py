@@ -73,8 +73,9 @@ def test_nominal_model_agrees_with_the_6dof_plant_on_random_states():
     numeric = (fw.attitude(x + h * xg, gust + h * gust_rate) - fw.attitude(x - h * xg, gust - h * gust_rate)) / (2 * h)
     va, _, _, ca, sa, cb, sb = fw.relative_wind(*x[:, 3:6].T, *gust.T)
     relative, relative_rate = x[:, 3:6] - gust, xg[:, 3:6] - gust_rate
-    chain = np.stack(fw.wind_angle_rates(*relative.T, *relative_rate.T, va, ca, sa, cb, sb, x[:, 6], x[:, 7],
-                                         xg[:, 6], xg[:, 7]), 1)
+    phi, theta = x[:, 6], x[:, 7]
+    chain = np.stack(fw.wind_angle_rates(*relative.T, *relative_rate.T, va, ca, sa, cb, sb, np.sin(phi), np.cos(phi),
+                                         np.sin(theta), np.cos(theta), xg[:, 6], xg[:, 7]), 1)
     assert np.max(np.abs(chain)) > 0.5
     np.testing.assert_allclose(chain, numeric, rtol=0, atol=1e-8)
 

@@ -185,12 +185,13 @@ def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time
     for k in range(3):
         out[i, 4 + k], out[i, 7 + k] = E[0, k], E[1, k]
     va, alpha, beta, ca, sa, cb, sb = _relative_wind(x[i, 3], x[i, 4], x[i, 5], E[0, 0], E[0, 1], E[0, 2])
-    mu, _ = _wind_axis_angles(ca, sa, cb, sb, x[i, 6], x[i, 7])
+    sf, cf, st, ct = np.sin(x[i, 6]), np.cos(x[i, 6]), np.sin(x[i, 7]), np.cos(x[i, 7])
+    mu, _ = _wind_axis_angles(ca, sa, cb, sb, sf, cf, st, ct)
     out[i, 0], out[i, 1], out[i, 2], out[i, 3] = alpha, beta, mu, va
     derivatives(x, i, u, i, E, P, K, Ji, W, 0)
     gu, gv, gw = gust_rate(t, i, gust, duration)
     chi1_dot = _wind_angle_rates(x[i, 3] - E[0, 0], x[i, 4] - E[0, 1], x[i, 5] - E[0, 2], W[0, 3] - gu,
-                                 W[0, 4] - gv, W[0, 5] - gw, va, ca, sa, cb, sb, x[i, 6], x[i, 7], W[0, 6], W[0, 7])
+                                 W[0, 4] - gv, W[0, 5] - gw, va, ca, sa, cb, sb, sf, cf, st, ct, W[0, 6], W[0, 7])
     pr, qr, rr = x[i, 9], x[i, 10], x[i, 11]
     f1 = _f1_terms(alpha, beta, mu, nominal[0], nominal[1], nominal[2], 0.0, P0)
     g00, g02, g10, g12, g20, g22 = _g1_terms(alpha, beta)

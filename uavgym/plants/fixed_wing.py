@@ -200,23 +200,24 @@ def relative_wind(u: np.ndarray, v: np.ndarray, w: np.ndarray, gust_u: np.ndarra
     return va, np.arctan2(wr, ur), np.arcsin(sb), ur / h, wr / h, h / va, sb
 
 
-def wind_axis_angles(ca: np.ndarray, sa: np.ndarray, cb: np.ndarray, sb: np.ndarray, phi: np.ndarray,
-                     theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def wind_axis_angles(ca: np.ndarray, sa: np.ndarray, cb: np.ndarray, sb: np.ndarray, sf: np.ndarray,
+                     cf: np.ndarray, st: np.ndarray, ct: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(mu, gamma) from the last column of C_wn = C_wb C_bn, C_wb = C_bw^T applied to the body components of
     the down axis, [-sin(theta), sin(phi) cos(theta), cos(phi) cos(theta)] (module docstring), for the cosines
-    and sines of alpha and beta (:func:`relative_wind`). Elementwise."""
-    g0, g1, g2 = -np.sin(theta), np.sin(phi) * np.cos(theta), np.cos(phi) * np.cos(theta)
+    and sines of alpha and beta (:func:`relative_wind`) and the sines and cosines of phi and theta. Elementwise."""
+    g0, g1, g2 = -st, sf * ct, cf * ct
     c02 = ca * cb * g0 + sb * g1 + sa * cb * g2
     c12 = -ca * sb * g0 + cb * g1 - sa * sb * g2
     c22 = -sa * g0 + ca * g2
     return np.arctan2(c12, c22), -np.arcsin(np.minimum(np.maximum(c02, -1.0), 1.0))
 
 
-def wind_angle_rates(u_r, v_r, w_r, u_r_dot, v_r_dot, w_r_dot, airspeed, ca, sa, cb, sb, phi, theta, phi_dot,
+def wind_angle_rates(u_r, v_r, w_r, u_r_dot, v_r_dot, w_r_dot, airspeed, ca, sa, cb, sb, sf, cf, st, ct, phi_dot,
                      theta_dot):
     """(alpha_dot, beta_dot, mu_dot) (rad/s): the time derivatives of :func:`relative_wind`'s alpha and beta and of
     :func:`wind_axis_angles`' mu, by the chain rule, for the air-relative velocity [u_r, v_r, w_r] (m/s), its
-    rate (m/s^2), V_a and the cosines and sines of alpha and beta, the Euler angles phi, theta and their rates:
+    rate (m/s^2), V_a and the cosines and sines of alpha and beta, the sines and cosines of the Euler angles phi
+    and theta and their rates:
 
         alpha_dot = (u_r w_r' - w_r u_r') / h^2,   beta_dot = (v_r' h^2 - v_r (u_r u_r' + w_r w_r')) / (V_a^2 h),
         mu_dot = (c22 c12' - c12 c22') / (c12^2 + c22^2)
@@ -227,7 +228,6 @@ def wind_angle_rates(u_r, v_r, w_r, u_r_dot, v_r_dot, w_r_dot, airspeed, ca, sa,
     h = airspeed * cb
     alpha_dot = (u_r * w_r_dot - w_r * u_r_dot) / (h * h)
     beta_dot = (v_r_dot * h * h - v_r * (u_r * u_r_dot + w_r * w_r_dot)) / (airspeed * airspeed * h)
-    sf, cf, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
     g0, g1, g2 = -st, sf * ct, cf * ct
     g0_dot = -ct * theta_dot
     g1_dot = cf * ct * phi_dot - sf * st * theta_dot
@@ -316,7 +316,8 @@ def air_data(x: np.ndarray, gust: np.ndarray) -> AirData:
     """V_a, alpha, beta, mu, gamma (air-relative, module docstring) and rho of states (N, 12) in gusts (N, 3)
     (:func:`relative_wind`, :func:`wind_axis_angles`, :func:`isa_density`)."""
     va, alpha, beta, ca, sa, cb, sb = relative_wind(x[:, 3], x[:, 4], x[:, 5], gust[:, 0], gust[:, 1], gust[:, 2])
-    mu, gamma = wind_axis_angles(ca, sa, cb, sb, x[:, 6], x[:, 7])
+    phi, theta = x[:, 6], x[:, 7]
+    mu, gamma = wind_axis_angles(ca, sa, cb, sb, np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta))
     return AirData(va, alpha, beta, mu, gamma, isa_density(-x[:, 2]))
 
 
