@@ -116,7 +116,8 @@ class DelayLine:
         """Each channel's input from d periods ago (N, m), of copies ``rows`` only if given; a line counts
         periods, so the times ``t`` are not read."""
         r = self._rows if rows is None else np.asarray(rows, dtype=int)
-        read = (self.head[r][:, None] - self.steps[r]) % self.length
+        head, steps = (self.head, self.steps) if rows is None else (self.head[r], self.steps[r])
+        read = (head[:, None] - steps) % self.length
         return self.buffer[r[:, None], read, self._cols]
 
     def advance(self) -> None:
