@@ -189,15 +189,13 @@ def relative_wind(u: np.ndarray, v: np.ndarray, w: np.ndarray, gust_u: np.ndarra
                   gust_w: np.ndarray) -> tuple[np.ndarray, ...]:
     """(V_a, alpha, beta, cos alpha, sin alpha, cos beta, sin beta) of the air-relative velocity
     [u_r, v_r, w_r] = [u, v, w] - w_gust (module docstring; Beard & McLain eq. 4.9): V_a = |.|,
-    alpha = atan2(w_r, u_r), beta = asin(v_r / V_a), and their cosines and sines from the components,
-    cos alpha = u_r / h, sin alpha = w_r / h, cos beta = h / V_a, sin beta = v_r / V_a with h = sqrt(u_r^2 + w_r^2)
-    (the same numbers as the trigonometric functions of the angles, to rounding, for a fraction of their cost).
-    Elementwise."""
+    alpha = atan2(w_r, u_r), beta = asin(v_r / V_a), the cosines and sines computed once for every function
+    that takes them. Elementwise."""
     ur, vr, wr = u - gust_u, v - gust_v, w - gust_w
-    h = np.sqrt(ur * ur + wr * wr)
     va = np.sqrt(ur * ur + vr * vr + wr * wr)
-    sb = np.minimum(np.maximum(vr / va, -1.0), 1.0)
-    return va, np.arctan2(wr, ur), np.arcsin(sb), ur / h, wr / h, h / va, sb
+    alpha = np.arctan2(wr, ur)
+    beta = np.arcsin(np.minimum(np.maximum(vr / va, -1.0), 1.0))
+    return va, alpha, beta, np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
 
 
 def wind_axis_angles(ca: np.ndarray, sa: np.ndarray, cb: np.ndarray, sb: np.ndarray, sf: np.ndarray,
