@@ -23,10 +23,9 @@ The equations are the docstrings of the numpy classes (:class:`~baselines.quadro
 C library's; every sum and product is in numpy's order, and ``|x| ** 0.5`` is a square root as in numpy).
 With numpy's SIMD routines off (``NPY_DISABLE_CPU_FEATURES`` listing the AVX, AVX2/FMA3 and AVX-512 features)
 numpy calls the C library too, and the numpy writing gives paper 003's reproduction byte for byte as this
-kernel does; with them on, NPBSSM's and ITBSSM's closed loops amplify the last-bit differences (their
-fractional powers of sliding variables that cross zero, and the conditional integration's ``a != a_raw``,
-which rounding alone makes true on ~10 % of the unclipped channel-steps), so their runs drift apart by
-millimetres to centimetres over 20 s. ABS, EVBSSM and CLBS fly numpy's trajectories bit for bit.
+kernel does; with them on, every closed-loop run on the env's scenarios is still numpy's bit for bit but
+ITBSSM's on ``paper``, whose fractional powers of sliding variables that cross zero amplify the last-bit
+differences to 3e-8 m over 20 s (measured). ABS, EVBSSM and CLBS fly numpy's trajectories bit for bit.
 
 Cost: ~4-5 us an act at N = 1 (numpy: 125-280 us); at N = 4096 NPBSSM's ~54 scalar ``pow`` / ``tanh`` calls a
 copy cost about what numpy's vectorised ones do (~4 ms an act either way), the rivals half of numpy's.
@@ -294,7 +293,8 @@ def dual_loop_act(law, has_observer, y, ref, t, last_input, first, fresh, params
             v, rate = law_command(law, e, e_dot, ref[i, 2, j], d_hat[j], position_state[i, j], t[i],
                                   position_gains)
             a = center[j] + clip(v - center[j], half[j])
-            position_state[i, j] = law_advance(law, position_state[i, j], rate, a != v, dt)
+            clipped = abs(v - center[j]) > half[j]  # not a != v: center + (v - center) can miss v by rounding
+            position_state[i, j] = law_advance(law, position_state[i, j], rate, clipped, dt)
             u[j] = mass * a
         u[2] = maximum(u[2] + mass * g, params[MIN_VERTICAL] * mass * g)
 

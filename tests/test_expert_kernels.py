@@ -631,8 +631,6 @@ from uavgym.scenarios.quadrotor_6dof import SCENARIOS as TR_SCENARIOS  # noqa: E
 
 TR_ID = "uavgym/QuadrotorTrajectory-v0"
 TR_CONTROLLERS = (q6.NPBSSM, q6.ITBSSM, q6.ABS, q6.EVBSSM, q6.CLBS)
-TR_SLIDING = (q6.NPBSSM, q6.ITBSSM)
-"""The two whose closed loops amplify last-bit differences (see test_6dof_rollout_matches_numpy)."""
 
 
 def numpy_dual_loop_act(c, m):
@@ -651,7 +649,7 @@ def numpy_dual_loop_act(c, m):
     c.a_raw = a_raw
     center, half = 0.5 * (c.envelope[0] + c.envelope[1]), 0.5 * (c.envelope[1] - c.envelope[0])
     a = center + saturate(a_raw - center, half)
-    c.position_law.advance(dt, a != a_raw)
+    c.position_law.advance(dt, np.abs(a_raw - center) > half)
     u = p.mass * a
     u[:, 2] = np.maximum(u[:, 2] + p.mass * p.gravity, MIN_VERTICAL_FRACTION * p.mass * p.gravity)
     psi_d = ref[:, 0, 3]
@@ -697,32 +695,18 @@ def assert_same_tr_state(compiled, reference, what):
 def test_6dof_each_act_matches_numpy_along_an_episode(cls, scenario):
     """Every act of a whole episode of the numpy controller (the saturating climb of ``paper-nominal``, the
     model mismatch of ``randomized``): the compiled one, started from
-    the numpy one's state before each act, gives its thrusts and its new state to 1e-12.
-
-    One exception, measured: the position law holds its integral where ``a != a_raw``, and inside the envelope
-    ``center + (a_raw - center)`` gives back ``a_raw`` or misses it by rounding (~10 % of the channel-steps), so
-    a last-bit difference of a_raw can flip the hold there. Inside the envelope the compiled law state may be
-    either the held or the integrated one; where the envelope clips, it must be the numpy one."""
+    the numpy one's state before each act, gives its thrusts and its new state to 1e-12."""
     env = gym.make(TR_ID, scenario=scenario)
     env.reset(seed=7)
     spec = env.unwrapped.control_spec
     compiled, reference = tr_pair(cls, spec, 1)
-    center, half = 0.5 * (reference.envelope[0] + reference.envelope[1]), 0.5 * (reference.envelope[1] - reference.envelope[0])
     for k in range(env.unwrapped.scenario.num_steps):
         for key, value in tr_state(reference).items():
             tr_state(compiled)[key][:] = value
-        before = reference.position_law.kernel_state().copy()
         m = env.unwrapped.measurement
         u_ref = reference.act(m)
         what = f"{cls.__name__} on {scenario}, step {k}"
         assert_close(compiled.act(m), u_ref, f"{what}: thrusts")
-        got, want = compiled.position_law.kernel_state(), reference.position_law.kernel_state()
-        inside = np.abs(reference.a_raw - center) < half
-        if cls.law_class.state_name in ("integral", "theta_hat"):
-            integrated = before + spec.dt * reference.position_law._rate
-            flipped = inside & (np.abs(got - want) > TOL)
-            assert_close(got[flipped], np.where(want == before, integrated, before)[flipped], f"{what}: position")
-            got[flipped] = want[flipped]
         assert_same_tr_state(compiled, reference, what)
         _, _, terminated, _, _ = env.step(np.clip(spec.normalize(u_ref[0]), -1, 1).astype(np.float32))
         assert not terminated
@@ -731,24 +715,20 @@ def test_6dof_each_act_matches_numpy_along_an_episode(cls, scenario):
 @pytest.mark.parametrize("cls", TR_CONTROLLERS, ids=lambda c: c.__name__)
 @pytest.mark.parametrize("scenario", sorted(TR_SCENARIOS))
 def test_6dof_rollout_matches_numpy(cls, scenario):
-    """Full closed-loop rollouts on every scenario. ABS, EVBSSM and CLBS fly the numpy trajectory to 1e-12 (bit
-    for bit, measured). NPBSSM and ITBSSM agree to 1e-12 over the first 0.5 s and then drift apart: their
-    fractional powers sig^a(s) of sliding variables that cross zero (infinite slope there) amplify the last-bit
-    differences between numpy's SIMD ``power``/``tanh`` and the C library's that the kernel calls, ~6 e-folds
-    per second (the first difference above 1e-12 at step 195-288, measured); the runs stay within 0.1 m of each
-    other (measured worst 0.07 m, NPBSSM on ``paper-nominal``) with the same length and termination. With
-    numpy's SIMD routines off (NPY_DISABLE_CPU_FEATURES) the numpy controllers give paper 003's reproduction
-    byte for byte as the kernel does."""
+    """Full closed-loop rollouts on every scenario fly the numpy trajectory to 1e-12 (bit for bit, measured),
+    but for ITBSSM on ``paper``: its fractional powers sig^a(s) of sliding variables that cross zero (infinite
+    slope there) amplify the last-bit differences between numpy's SIMD ``power``/``tanh`` and the C library's
+    that the kernel calls, and the runs part at step 2721 (of 4000) by 3e-8 m at most (measured)."""
     out = []
     for c in tr_pair(cls, gym.make(TR_ID).unwrapped.control_spec, 1):
         out.append(rollout(gym.make(TR_ID, scenario=scenario), c, seed=7))
     compiled, reference = out
     assert compiled["steps"] == reference["steps"] > 100 and compiled["termination"] == reference["termination"]
-    exact = slice(None) if cls not in TR_SLIDING else slice(0, 100)
+    exact = slice(0, 2500) if (cls.__name__, scenario) == ("ITBSSM", "paper") else slice(None)
     for key, value in reference.items():
         if isinstance(value, np.ndarray) and value.dtype.kind == "f":
             assert_close(compiled[key][exact], value[exact], f"{cls.__name__} on {scenario}: {key}")
-    np.testing.assert_allclose(compiled["tracking_error"], reference["tracking_error"], rtol=0, atol=0.1)
+    np.testing.assert_allclose(compiled["tracking_error"], reference["tracking_error"], rtol=0, atol=1e-6)
 
 
 @pytest.mark.parametrize("cls", TR_CONTROLLERS, ids=lambda c: c.__name__)
