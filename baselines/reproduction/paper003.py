@@ -326,7 +326,15 @@ def discussion(res: Results) -> str:
     run = res.runs["paper"]
     d_max = float(np.max(np.abs(run["disturbance"][:, :3])))
     paper = dict(zip(COLUMNS, PAPER_TABLE1["paper"]))
-    ratios = {c: res.table1["paper"][c] / paper[c] for c in ("rmse_x_m", "rmse_y_m", "rmse_psi_rad")}
+    axes = {"x": "rmse_x_m", "y": "rmse_y_m", "z": "rmse_z_m", "psi": "rmse_psi_rad"}
+    ratios = {axis: res.table1["paper"][c] / paper[c] for axis, c in axes.items()}
+    near = [axis for axis, r in ratios.items() if r <= 2.0]  # of the paper's order: at most twice the paper's
+    far = [axis for axis in axes if axis not in near]
+    order = (f"on {', '.join(near)} (ours / paper: {', '.join(f'{ratios[a]:.2f}' for a in near)})" if near
+             else "on no axis")
+    if far:
+        order += (f"; its {', '.join(far)} error ({', '.join(f'{ratios[a]:.2f}' for a in far)} of the paper's) "
+                  "is dominated by the wound-up integral of the climb")
     wins = sum(not res.best[c]["npbssm_best_ours"] for c in COLUMNS)
     z0 = abs(res.convergence["paper"]["initial_error_m"][2])
     return f"""
@@ -349,9 +357,7 @@ def discussion(res: Results) -> str:
   with one hand-set pass each (docstring of `baselines/quadrotor_6dof/__init__.py`). The paper's ranking
   (ABS and EVBSSM far behind) does not appear: with the same c1, c2 the rivals differ only in their robust
   terms, which matter little against the lumped disturbance (at most {d_max:.2f} m/s^2 here).
-- **NPBSSM's own numbers are of the paper's order** on x, y and psi (ours / paper: {ratios['rmse_x_m']:.2f},
-  {ratios['rmse_y_m']:.2f}, {ratios['rmse_psi_rad']:.2f}); its z error is dominated by the wound-up integral of the
-  climb.
+- **NPBSSM's own numbers are of the paper's order** (at most twice the paper's) {order}.
 - **Window.** Table 1 over a whole run would include the {z0:.1f} m initial z error (NPBSSM's RMSE_z over the
   whole run: {res.whole_run['paper']['rmse_z_m']:.3f} m, second table, against the paper's {paper['rmse_z_m']:g} m),
   so the paper's numbers must come from a window after convergence; we use t >= {res.settings.window_from:g} s
