@@ -1,13 +1,13 @@
 """The 6-DOF quadrotor's control period, written once (compiled with numba, or run as Python).
 
-:func:`step` is the whole period of :class:`~uavgym.envs.quadrotor_6dof.TrajectoryBatch`, copy by copy:
-thrust saturation about the middle of the range, paper 003's rotor mapping, RK4 over :func:`derivatives`
-with the lumped disturbance (:class:`~uavgym.effects.disturbances.PowerSinusoidSum`, plus a held-out step)
-evaluated at each stage's time, the termination code, the truth and the observation of the new
-measurement. Its equations are those of :mod:`uavgym.plants.quadrotor_6dof` (the documented model, numpy,
-batch-first), which ``tests/test_kernels_other_plants.py`` integrates with
-:func:`uavgym.integrators.integrate_zoh` to check this kernel (to 1e-12: ``sin^p`` is multiplied out here,
-numpy calls ``pow``).
+:func:`step` is the whole period of :class:`~uavgym.envs.quadrotor_6dof.TrajectoryBatch`, copy by copy: thrust
+saturation about the middle of the range, paper 003's rotor mapping, RK4 (:data:`rk4`, the one RK4 of
+:mod:`uavgym.kernels.rk4`) over :func:`derivatives` with the lumped disturbance
+(:class:`~uavgym.effects.disturbances.PowerSinusoidSum`, plus a held-out step) evaluated at each stage's time,
+the termination code, the truth and the observation of the new measurement. Its equations are those of
+:mod:`uavgym.plants.quadrotor_6dof` (the documented model, numpy, batch-first), which
+``tests/test_kernels_other_plants.py`` integrates with :func:`uavgym.integrators.integrate_zoh` to check this
+kernel (to 1e-12: ``sin^p`` is multiplied out here, numpy calls ``pow``).
 """
 
 from __future__ import annotations
@@ -17,18 +17,21 @@ import math
 import numpy as np
 
 from uavgym.kernels import njit
-from uavgym.kernels.scalar import clip
+from uavgym.kernels.rk4 import make_rk4
+from uavgym.kernels.scalar import attitude_code, clip
 
 
-@njit
-def disturbance(dist, has_dist, step, step_time, has_step, i, t, amp, freq, phase, power, decay_amplitude,
-                decay_time, out):
+@njit(inline=True)
+def disturbance(t, out, i, args):
     """d1..d6 of copy ``i`` at time ``t`` into ``out`` (6,): ``PowerSinusoidSum.evaluate`` when ``has_dist``,
-    plus the step heights ``step[i]`` from ``step_time`` on when ``has_step`` (``t >= t_c - 1e-12``).
+    plus the step heights ``step[i]`` from ``step_time`` on when ``has_step`` (``t >= t_c - 1e-12``); nothing
+    is written without either (the RK4's forcing, :func:`uavgym.kernels.rk4.make_rk4`).
 
-    ``dist[i]`` rows: gain, frequency factor, phase shift per channel; ``amp``, ``freq``, ``phase``,
-    ``power`` the sum's terms.
+    ``args`` = ``(dist, has_dist, step, step_time, has_step, amp, freq, phase, power, decay_amplitude,
+    decay_time)``: ``dist[i]`` rows gain, frequency factor, phase shift per channel; ``amp``, ``freq``,
+    ``phase``, ``power`` the sum's terms.
     """
+    dist, has_dist, step, step_time, has_step, amp, freq, phase, power, decay_amplitude, decay_time = args
     if has_dist:
         decay = decay_amplitude * math.exp(-t / decay_time) * 1.0
         for c in range(out.shape[0]):
@@ -51,22 +54,32 @@ def disturbance(dist, has_dist, step, step_time, has_step, i, t, amp, freq, phas
             out[c] = out[c] + height if has_dist else height
 
 
-@njit
-def derivatives(x, u1, u2, u3, u4, w, mass, ix, iy, iz, g, out):
-    """x_dot of one copy into ``out`` (12,): state ``x`` (12,), body inputs U1..U4, disturbance ``w`` (6,)."""
+@njit(inline=True)
+def derivatives(x, w, out, i, args):
+    """x_dot of copy ``i`` into ``out`` (12,): state ``x`` (12,), disturbance ``w`` (6,); ``args`` =
+    ``(body, mass, J, g)``: body inputs U1..U4 ``body[i]``, mass ``mass[i]``, inertia diagonal ``J[i]``,
+    gravity ``g``."""
+    body, mass, J, g = args
     phi, theta, psi = x[3], x[4], x[5]
     p, q, r = x[9], x[10], x[11]
+    u1, u2, u3, u4 = body[i, 0], body[i, 1], body[i, 2], body[i, 3]
+    ix, iy, iz = J[i, 0], J[i, 1], J[i, 2]
     for j in range(6):
         out[j] = x[6 + j]
     cp, ct, cy = math.cos(phi), math.cos(theta), math.cos(psi)
     sp, st, sy = math.sin(phi), math.sin(theta), math.sin(psi)
-    a = u1 / mass
+    a = u1 / mass[i]
     out[6] = a * (cp * st * cy + sp * sy) + w[0]
     out[7] = a * (cp * st * sy - sp * cy) + w[1]
     out[8] = (a * (cp * ct) - g) + w[2]
     out[9] = (u2 / ix + (iy - iz) / ix * q * r) + w[3]
     out[10] = (u3 / iy + (iz - ix) / iy * p * r) + w[4]
     out[11] = (u4 / iz + (ix - iy) / iz * p * q) + w[5]
+
+
+rk4 = make_rk4(derivatives, 12, disturbance)
+"""One control period of one copy, the body inputs held and the disturbance at the stage times
+(:func:`uavgym.kernels.rk4.make_rk4`)."""
 
 
 @njit
@@ -101,14 +114,9 @@ def step(
     the tracking error, the disturbance after the step and the float32 observation (N, 26).
     """
     n = x.shape[0]
-    h = period / substeps
-    half_h = 0.5 * h
-    sixth = h / 6.0
-    w0 = np.zeros(6)
-    w1 = np.zeros(6)
-    xs = np.empty(12)
-    xk = np.empty(12)
-    k1, k2, k3, k4 = np.empty(12), np.empty(12), np.empty(12), np.empty(12)
+    work, d_stage = np.empty((5, 12)), np.zeros((2, 6))  # the disturbance stays zero without one
+    forcing_args = (dist, has_dist, step, step_time, has_step, amp, freq, phase, power, decay_amplitude, decay_time)
+    rhs_args = (body, mass, J, gravity)
     for i in range(n):
         # actuator saturation about the middle of the range, rotor mapping
         for j in range(4):
@@ -121,40 +129,11 @@ def step(
         u3 = (F3 - F1) * arm
         u4 = (F1 + F3 - F2 - F4) * drag
         body[i, 0], body[i, 1], body[i, 2], body[i, 3] = u1, u2, u3, u4
-        m, ix, iy, iz = mass[i], J[i, 0], J[i, 1], J[i, 2]
         # the plant over the period: RK4 sub-steps with the inputs held
+        xs = x_out[i]
         for j in range(12):
             xs[j] = x[i, j]
-        if has_dist or has_step:
-            disturbance(dist, has_dist, step, step_time, has_step, i, t0[i] + 0.0, amp, freq, phase, power,
-                        decay_amplitude, decay_time, w0)
-        for k in range(substeps):
-            tau = k * h
-            if (has_dist or has_step) and k > 0 and tau != (k - 1) * h + h:
-                disturbance(dist, has_dist, step, step_time, has_step, i, t0[i] + tau, amp, freq, phase, power,
-                            decay_amplitude, decay_time, w0)
-            derivatives(xs, u1, u2, u3, u4, w0, m, ix, iy, iz, gravity, k1)
-            if has_dist or has_step:
-                disturbance(dist, has_dist, step, step_time, has_step, i, t0[i] + (tau + 0.5 * h), amp, freq, phase, power,
-                            decay_amplitude, decay_time, w1)
-            for j in range(12):
-                xk[j] = xs[j] + half_h * k1[j]
-            derivatives(xk, u1, u2, u3, u4, w1, m, ix, iy, iz, gravity, k2)
-            for j in range(12):
-                xk[j] = xs[j] + half_h * k2[j]
-            derivatives(xk, u1, u2, u3, u4, w1, m, ix, iy, iz, gravity, k3)
-            if has_dist or has_step:
-                disturbance(dist, has_dist, step, step_time, has_step, i, t0[i] + (tau + h), amp, freq, phase, power,
-                            decay_amplitude, decay_time, w0)
-            for j in range(12):
-                xk[j] = xs[j] + h * k3[j]
-            derivatives(xk, u1, u2, u3, u4, w0, m, ix, iy, iz, gravity, k4)
-            for j in range(12):
-                xs[j] = xs[j] + sixth * (((k1[j] + 2.0 * k2[j]) + 2.0 * k3[j]) + k4[j])
-        finite = True
-        for j in range(12):
-            x_out[i, j] = xs[j]
-            finite = finite and math.isfinite(xs[j])
+        t_last = rk4(xs, i, t0[i], period, substeps, work, d_stage, forcing_args, rhs_args)
         # the reference and the truth after the step
         ti = t[i]
         for c in range(4):
@@ -168,26 +147,18 @@ def step(
             error[i, c] = xs[c] - ref_out[i, 0, c]
         error[i, 3] = wrap_angle(xs[5] - ref_out[i, 0, 3])
         if has_dist or has_step:
-            if ti != t0[i] + ((substeps - 1) * h + h):  # else w0 holds d(t) already (the last stage's time)
-                disturbance(dist, has_dist, step, step_time, has_step, i, ti, amp, freq, phase, power,
-                            decay_amplitude, decay_time, w0)
+            if ti != t_last:  # else d_stage[0] holds d(t) already (the last stage's time)
+                disturbance(ti, d_stage[0], i, forcing_args)
             for c in range(6):
-                d_now[i, c] = w0[c]
+                d_now[i, c] = d_stage[0, c]
         else:
             for c in range(6):
                 d_now[i, c] = 0.0
         # termination code: 1 non-finite, else 2 tilt, else 3 rate, else 4 far from the reference
         e0, e1, e2 = error[i, 0], error[i, 1], error[i, 2]
-        if not finite:
-            code[i] = 1
-        elif abs(xs[3]) > max_tilt or abs(xs[4]) > max_tilt:
-            code[i] = 2
-        elif abs(xs[9]) > max_rate or abs(xs[10]) > max_rate or abs(xs[11]) > max_rate:
-            code[i] = 3
-        elif not (math.sqrt((e0 * e0 + e1 * e1) + e2 * e2) <= max_position_error):
+        code[i] = attitude_code(xs, 3, 9, max_tilt, max_rate)
+        if code[i] == 0 and not (math.sqrt((e0 * e0 + e1 * e1) + e2 * e2) <= max_position_error):
             code[i] = 4
-        else:
-            code[i] = 0
         # observation of the new measurement (see TrajectoryBatch.observation)
         for c in range(3):
             obs[i, c] = np.float32(error[i, c] / obs_scale[c])

@@ -1,13 +1,14 @@
 """The quadrotor attitude plant's control period, written once (compiled with numba, or run as Python).
 
 :func:`step` is the whole period of :class:`uavgym.envs.quadrotor_attitude.AttitudeBatch`, copy by copy:
-saturation (:func:`uavgym.kernels.scalar.clip`), ``substeps`` RK4 steps of :func:`derivatives` with the
-torque held and the scenario's disturbance (sinusoids ``d_i(t) = A_i sin(w_i t + phi_i)`` plus a held-out
-step) evaluated at each stage's time, the termination code, the truth after the period and the observation
-of the new measurement. Its equations are those of :mod:`uavgym.plants.quadrotor_attitude` (the documented
-model, numpy, batch-first), which ``tests/test_vector_env.py`` integrates with
-:func:`uavgym.integrators.integrate_zoh` to check this kernel (to 1e-12: the C library's ``tan`` here,
-numpy's SIMD ``tan`` there). :func:`integrate_zoh` is the RK4 part alone (the benchmark's floor).
+saturation (:func:`uavgym.kernels.scalar.clip`), ``substeps`` RK4 steps (:data:`rk4`, the one RK4 of
+:mod:`uavgym.kernels.rk4`) of :func:`derivatives` with the torque held and the scenario's disturbance
+(sinusoids ``d_i(t) = A_i sin(w_i t + phi_i)`` plus a held-out step) evaluated at each stage's time, the
+termination code, the truth after the period and the observation of the new measurement. Its equations are
+those of :mod:`uavgym.plants.quadrotor_attitude` (the documented model, numpy, batch-first), which
+``tests/test_vector_env.py`` integrates with :func:`uavgym.integrators.integrate_zoh` to check this kernel (to
+1e-12: the C library's ``tan`` here, numpy's SIMD ``tan`` there). :func:`integrate_zoh` is the RK4 part alone
+(the benchmark's floor).
 """
 
 from __future__ import annotations
@@ -17,27 +18,34 @@ import math
 import numpy as np
 
 from uavgym.kernels import njit
-from uavgym.kernels.scalar import clip
+from uavgym.kernels.rk4 import make_rk4
+from uavgym.kernels.scalar import attitude_code, clip
 
 
-@njit
-def derivatives(phi, theta, p, q, r, tx, ty, tz, jx, jy, jz):
-    """x_dot of one copy for the total torque ``sat(tau) + d`` = (tx, ty, tz); psi does not enter.
+@njit(inline=True)
+def derivatives(x, w, out, i, args):
+    """x_dot of copy ``i`` into ``out`` (6,) for the total torque ``w`` = sat(tau) + d (3,) (:func:`torque`);
+    ``args`` = ``(J,)``, the inertia diagonals (N, 3); psi does not enter.
 
         Theta_dot = W(Theta) omega,   J omega_dot = -omega x (J omega) + sat(tau) + d
     """
+    (J,) = args
+    phi, theta, p, q, r = x[0], x[1], x[3], x[4], x[5]
+    jx, jy, jz = J[i, 0], J[i, 1], J[i, 2]
     sp, cp = math.sin(phi), math.cos(phi)
     ct, tt = math.cos(theta), math.tan(theta)
     # W(Theta) omega, row by row (W[1, 0] = W[2, 0] = 0)
-    phi_dot = (p + (sp * tt) * q) + (cp * tt) * r
-    theta_dot = cp * q - sp * r
-    psi_dot = (sp / ct) * q + (cp / ct) * r
+    out[0] = (p + (sp * tt) * q) + (cp * tt) * r
+    out[1] = cp * q - sp * r
+    out[2] = (sp / ct) * q + (cp / ct) * r
     # omega x (J omega)
     hx, hy, hz = jx * p, jy * q, jz * r
     gx = q * hz - r * hy
     gy = r * hx - p * hz
     gz = p * hy - q * hx
-    return phi_dot, theta_dot, psi_dot, (tx - gx) / jx, (ty - gy) / jy, (tz - gz) / jz
+    out[3] = (w[0] - gx) / jx
+    out[4] = (w[1] - gy) / jy
+    out[5] = (w[2] - gz) / jz
 
 
 @njit
@@ -75,45 +83,19 @@ def disturbance(dist, has_dist, step, step_time, has_step, i, t):
     return 0.0, 0.0, 0.0
 
 
-@njit
-def total_torque(ux, uy, uz, dist, has_dist, step, step_time, has_step, i, t):
-    """Applied torque plus the disturbance of copy ``i`` at time ``t`` (a zero disturbance is added too, as
-    in the model: it turns -0.0 into +0.0)."""
+@njit(inline=True)
+def torque(t, w, i, args):
+    """The total torque of copy ``i`` at time ``t`` into ``w`` (3,): the applied torque ``u[i]`` plus the
+    disturbance (a zero disturbance is added too, as in the model: it turns -0.0 into +0.0); ``args`` =
+    ``(u, dist, has_dist, step, step_time, has_step)`` (:func:`disturbance`)."""
+    u, dist, has_dist, step, step_time, has_step = args
     dx, dy, dz = disturbance(dist, has_dist, step, step_time, has_step, i, t)
-    return ux + dx, uy + dy, uz + dz
+    w[0], w[1], w[2] = u[i, 0] + dx, u[i, 1] + dy, u[i, 2] + dz
 
 
-@njit
-def integrate_copy(x, i, ux, uy, uz, jx, jy, jz, dist, has_dist, step, step_time, has_step, t0, period, substeps):
-    """State of copy ``i`` after one control period of ``substeps`` RK4 steps with the torque held."""
-    phi, theta, psi, p, q, r = x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5]
-    h = period / substeps
-    half = 0.5 * h
-    sixth = h / 6.0
-    tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, step, step_time, has_step, i, t0 + 0.0)
-    for k in range(substeps):
-        tau = k * h
-        if k > 0 and tau != (k - 1) * h + h:  # this stage's time differs from the last stage's: evaluate
-            tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, step, step_time, has_step, i, t0 + tau)
-        a0, a1, a2, a3, a4, a5 = derivatives(phi, theta, p, q, r, tx, ty, tz, jx, jy, jz)
-        mx, my, mz = total_torque(ux, uy, uz, dist, has_dist, step, step_time, has_step, i, t0 + (tau + 0.5 * h))
-        b0, b1, b2, b3, b4, b5 = derivatives(
-            phi + half * a0, theta + half * a1, p + half * a3, q + half * a4, r + half * a5, mx, my, mz, jx, jy, jz
-        )
-        c0, c1, c2, c3, c4, c5 = derivatives(
-            phi + half * b0, theta + half * b1, p + half * b3, q + half * b4, r + half * b5, mx, my, mz, jx, jy, jz
-        )
-        tx, ty, tz = total_torque(ux, uy, uz, dist, has_dist, step, step_time, has_step, i, t0 + (tau + h))
-        d0, d1, d2, d3, d4, d5 = derivatives(
-            phi + h * c0, theta + h * c1, p + h * c3, q + h * c4, r + h * c5, tx, ty, tz, jx, jy, jz
-        )
-        phi = phi + sixth * (((a0 + 2.0 * b0) + 2.0 * c0) + d0)
-        theta = theta + sixth * (((a1 + 2.0 * b1) + 2.0 * c1) + d1)
-        psi = psi + sixth * (((a2 + 2.0 * b2) + 2.0 * c2) + d2)
-        p = p + sixth * (((a3 + 2.0 * b3) + 2.0 * c3) + d3)
-        q = q + sixth * (((a4 + 2.0 * b4) + 2.0 * c4) + d4)
-        r = r + sixth * (((a5 + 2.0 * b5) + 2.0 * c5) + d5)
-    return phi, theta, psi, p, q, r
+rk4 = make_rk4(derivatives, 6, torque)
+"""One control period of one copy, the torque held and the disturbance at the stage times
+(:func:`uavgym.kernels.rk4.make_rk4`)."""
 
 
 @njit
@@ -131,13 +113,12 @@ def integrate_zoh(x, u, J, dist, has_dist, t0, period, substeps, out):
     :param substeps: RK4 steps per period
     :param out: (N, 6) array that receives the states at the end of the period
     """
+    work, w = np.empty((5, 6)), np.empty((2, 3))
+    forcing_args, rhs_args = (u, dist, has_dist, u, J[0], False), (J,)
     for i in range(x.shape[0]):
-        s = integrate_copy(
-            x, i, u[i, 0], u[i, 1], u[i, 2], J[i, 0], J[i, 1], J[i, 2], dist, has_dist, u, J[0], False,
-            t0[i], period, substeps,
-        )
         for j in range(6):
-            out[i, j] = s[j]
+            out[i, j] = x[i, j]
+        rk4(out[i], i, t0[i], period, substeps, work, w, forcing_args, rhs_args)
 
 
 @njit
@@ -158,6 +139,8 @@ def step(
     envelope (``max_tilt``, ``max_rate``), the observation's per-entry scales ``obs_scale`` (18,) and the
     scales of its fine errors ``fine_scale`` (3,).
     """
+    work, w = np.empty((5, 6)), np.empty((2, 3))
+    forcing_args, rhs_args = (applied, dist, has_dist, step, step_time, has_step), (J,)
     for i in range(x.shape[0]):
         # actuator saturation
         ux, uy, uz = clip(command[i, 0], limit), clip(command[i, 1], limit), clip(command[i, 2], limit)
@@ -165,23 +148,12 @@ def step(
         for j in range(3):
             saturated[i, j] = abs(command[i, j]) >= limit
         # the plant over the period
-        s = integrate_copy(
-            x, i, ux, uy, uz, J[i, 0], J[i, 1], J[i, 2], dist, has_dist, step, step_time, has_step, t0[i], period,
-            substeps,
-        )
-        finite = True
+        s = x_out[i]
         for j in range(6):
-            x_out[i, j] = s[j]
-            finite = finite and math.isfinite(s[j])
-        # termination code
-        if not finite:
-            code[i] = 1
-        elif abs(s[0]) > max_tilt or abs(s[1]) > max_tilt:
-            code[i] = 2
-        elif abs(s[3]) > max_rate or abs(s[4]) > max_rate or abs(s[5]) > max_rate:
-            code[i] = 3
-        else:
-            code[i] = 0
+            s[j] = x[i, j]
+        rk4(s, i, t0[i], period, substeps, work, w, forcing_args, rhs_args)
+        # termination code: 1 non-finite, else 2 tilt, else 3 rate
+        code[i] = attitude_code(s, 0, 3, max_tilt, max_rate)
         # truth after the step
         for j in range(3):
             error[i, j] = s[j] - ref[i, 0, j]

@@ -1,8 +1,8 @@
 """The slung-load plant over one control period with the force and the disturbance held, written once
 (compiled with numba, or run as Python): what :meth:`uavgym.envs.slung_load.SlungLoadBatch.period` runs.
 
-:func:`integrate` is RK4 (:func:`uavgym.integrators.integrate_zoh`) over the model of
-:mod:`uavgym.plants.slung_load` (the documented model, numpy, batch-first), one copy at a time;
+:func:`integrate` is RK4 (:mod:`uavgym.kernels.rk4`, the arithmetic of :func:`uavgym.integrators.integrate_zoh`)
+over the model of :mod:`uavgym.plants.slung_load` (the documented model, numpy, batch-first), one copy at a time;
 ``tests/test_slung_load.py`` checks the two against each other to 1e-12.
 """
 
@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from uavgym.kernels import njit
+from uavgym.kernels.rk4 import make_rk4
 
 
 @njit
@@ -33,9 +34,23 @@ def derivatives(x, fx, fy, fz, M, m, l, g, out):
     out[9] = -qb_f / (M * l) - sb * cb * ad * ad
 
 
+@njit(inline=True)
+def held_force_derivatives(x, forcing, out, i, args):
+    """:func:`derivatives` of copy ``i`` in the form of :func:`uavgym.kernels.rk4.make_rk4`; ``args`` =
+    ``(u, w, quad_mass, load_mass, cable_length, gravity)``: the force f = u[i] + w[i] held, the copy's
+    payload mass and cable length; ``forcing`` (:func:`~uavgym.kernels.rk4.held`) is not read."""
+    u, w, quad_mass, load_mass, cable_length, gravity = args
+    derivatives(x, u[i, 0] + w[i, 0], u[i, 1] + w[i, 1], u[i, 2] + w[i, 2], quad_mass, load_mass[i],
+                cable_length[i], gravity, out)
+
+
+rk4 = make_rk4(held_force_derivatives, 10)
+"""One control period of one copy with the force held (:func:`uavgym.kernels.rk4.make_rk4`)."""
+
+
 @njit
 def integrate(x, u, w, load_mass, cable_length, out, quad_mass, gravity, period, substeps):
-    """Advance every copy over one control period: ``substeps`` RK4 steps with ``u`` and ``w`` held.
+    """Advance every copy over one control period: ``substeps`` RK4 steps (:data:`rk4`) with ``u`` and ``w`` held.
 
     :param x: states (N, 10) at the start of the period
     :param u: applied forces (N, 3)
@@ -45,28 +60,9 @@ def integrate(x, u, w, load_mass, cable_length, out, quad_mass, gravity, period,
     :param cable_length: l per copy (N,)
     :param out: (N, 10) array that receives the states at the end of the period
     """
-    h = period / substeps
-    half = 0.5 * h
-    sixth = h / 6.0
-    xs, xk = np.empty(10), np.empty(10)
-    k1, k2, k3, k4 = np.empty(10), np.empty(10), np.empty(10), np.empty(10)
+    work, no_forcing = np.empty((5, 10)), np.empty((2, 0))
+    rhs_args = (u, w, quad_mass, load_mass, cable_length, gravity)
     for i in range(x.shape[0]):
-        fx, fy, fz = u[i, 0] + w[i, 0], u[i, 1] + w[i, 1], u[i, 2] + w[i, 2]
-        m, l = load_mass[i], cable_length[i]
         for c in range(10):
-            xs[c] = x[i, c]
-        for _ in range(substeps):
-            derivatives(xs, fx, fy, fz, quad_mass, m, l, gravity, k1)
-            for c in range(10):
-                xk[c] = xs[c] + half * k1[c]
-            derivatives(xk, fx, fy, fz, quad_mass, m, l, gravity, k2)
-            for c in range(10):
-                xk[c] = xs[c] + half * k2[c]
-            derivatives(xk, fx, fy, fz, quad_mass, m, l, gravity, k3)
-            for c in range(10):
-                xk[c] = xs[c] + h * k3[c]
-            derivatives(xk, fx, fy, fz, quad_mass, m, l, gravity, k4)
-            for c in range(10):
-                xs[c] = xs[c] + sixth * (((k1[c] + 2.0 * k2[c]) + 2.0 * k3[c]) + k4[c])
-        for c in range(10):
-            out[i, c] = xs[c]
+            out[i, c] = x[i, c]
+        rk4(out[i], i, 0.0, period, substeps, work, no_forcing, (), rhs_args)
