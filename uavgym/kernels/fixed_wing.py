@@ -8,8 +8,9 @@ model's ``*_terms``) are compiled for one copy as they stand; numpy runs the sam
 this module adds, per copy: the effects at a time (the 1-cosine gust, d2's sinusoids and step, the erf sensor
 fault, one period of the Dryden filters), the RK4 over one control period (the arithmetic of
 :func:`uavgym.integrators.integrate_zoh`, with the 1-cosine gust and d2 at each stage's time and the Dryden gust
-held), the truth and the measurement, the termination code and the observation
-(:class:`uavgym.envs.fixed_wing.FixedWingBatch` says what each is).
+held), the truth (with chi1_dot by the chain rule, :func:`~uavgym.plants.fixed_wing.wind_angle_rates`) and the
+measurement, the termination code and the observation (:class:`uavgym.envs.fixed_wing.FixedWingBatch` says what
+each is).
 
 Every function is made by :func:`uavgym.kernels.njit`: compiled with kernels on, the very same functions run
 as Python with kernels off (``UAVGYM_NUMBA=0`` or no numba), so there is one path and one source. The
@@ -44,7 +45,6 @@ _f2_terms = _inline(model.f2_terms)
 
 TRUTH_SIZE = 37
 """Length of one copy's row written by :func:`observe`."""
-
 
 
 # Copies are addressed by their row in the batch arrays (no per-copy array views: in a compiled loop a view
@@ -171,7 +171,7 @@ def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time
     ``wind`` (3,) the Dryden gust held now; ``fault[i]`` (3,) the erf fault's amplitudes,
     s_k = A_k erf(k_k max(t - t0, 0)) (:class:`uavgym.effects.faults.ErfSensorFault`); ``noise[i]`` (6,) the
     measurement noise now; ``P0``, ``C0`` and ``nominal`` = (V_0, rho_0, T_0): the controllers' model
-    (:class:`~uavgym.plants.fixed_wing_model.FixedWingModel`); ``W`` scratch (6, 12). Writes ``out[i]``
+    (:class:`~uavgym.plants.fixed_wing_model.FixedWingModel`); ``W`` scratch (row 0: x_dot). Writes ``out[i]``
     (:data:`TRUTH_SIZE`,): chi1 (3), airspeed, gust (3), d2 injected (3), fault s (3), measured attitude
     sat1(chi1 + s) (3), d1 (3), lumped d2 (3), y = [sat1(chi1 + n1 + s), chi2 + n2] (6), 1.0 where
     chi1 + s is at its output limit (3), else 0.0, the tracking error chi1 - chi1d (3) and chi1d (3).
