@@ -18,7 +18,7 @@ from uavgym.rollout import rollout, rollout_batch
 
 SCENARIO_MODULES = {
     "uavgym/QuadrotorAttitude-v0": "uavgym.scenarios.quadrotor_attitude",
-    "uavgym/QuadrotorTrajectory-v0": "uavgym.scenarios.quadrotor_6dof",
+    "uavgym/QuadrotorTrajectory-v0": "uavgym.scenarios.quadrotor_trajectory",
     "uavgym/QuadrotorDelay-v0": "uavgym.scenarios.quadrotor_delay",
     "uavgym/SlungLoad-v0": "uavgym.scenarios.slung_load",
     "uavgym/FixedWingAttitude-v0": "uavgym.scenarios.fixed_wing",

@@ -620,21 +620,21 @@ def test_delay_python_source_of_the_kernel_is_what_runs_without_numba():
 
 # ---------------------------------------------------------------- paper 003: NPBSSM and its four rivals
 
-from baselines import quadrotor_6dof as q6  # noqa: E402
-from baselines.quadrotor_6dof.dual_loop import (  # noqa: E402
+from baselines import quadrotor_trajectory as q6  # noqa: E402
+from baselines.quadrotor_trajectory.dual_loop import (  # noqa: E402
     MIN_VERTICAL_FRACTION, MAX_TILT_COMMAND, allocate_thrusts, attitude_from_virtual,
 )
 from uavgym.angles import wrap_angle  # noqa: E402
 from uavgym.effects.saturation import saturate  # noqa: E402
-from uavgym.plants.quadrotor_6dof import gyroscopic_terms  # noqa: E402
-from uavgym.scenarios.quadrotor_6dof import SCENARIOS as TR_SCENARIOS  # noqa: E402
+from uavgym.plants.quadrotor_trajectory import gyroscopic_terms  # noqa: E402
+from uavgym.scenarios.quadrotor_trajectory import SCENARIOS as TR_SCENARIOS  # noqa: E402
 
 TR_ID = "uavgym/QuadrotorTrajectory-v0"
 TR_CONTROLLERS = (q6.NPBSSM, q6.ITBSSM, q6.ABS, q6.EVBSSM, q6.CLBS)
 
 
 def numpy_dual_loop_act(c, m):
-    """One ``act`` of a DualLoopController ``c`` in numpy, the steps 1-5 of the baselines.quadrotor_6dof.dual_loop
+    """One ``act`` of a DualLoopController ``c`` in numpy, the steps 1-5 of the baselines.quadrotor_trajectory.dual_loop
     docstring: the observer's ``update``, the channel laws' ``start`` / ``command`` / ``advance``, the envelope,
     attitude_from_virtual, the AttitudeCommandFilter's ``step``, the gyroscopic inversion and allocate_thrusts."""
     p, dt = c.model, c.spec.dt

@@ -11,7 +11,7 @@ import pytest
 import uavgym  # noqa: F401
 from uavgym import kernels
 from uavgym.rewards import TrackingReward
-from uavgym.scenarios.quadrotor_6dof import SCENARIOS as TRAJECTORY_SCENARIOS
+from uavgym.scenarios.quadrotor_trajectory import SCENARIOS as TRAJECTORY_SCENARIOS
 from uavgym.scenarios import fixed_wing as fixed_wing_scenarios
 from uavgym.scenarios.quadrotor_delay import SCENARIOS as DELAY_SCENARIOS
 
@@ -54,18 +54,18 @@ def _assert_close(compiled, numpy_path):
 @needs_kernels
 @pytest.mark.parametrize("perturbation", [None, "step-disturbance", "mass+30"])
 def test_trajectory_step_kernel_matches_the_numpy_model(perturbation):
-    """One period of the compiled step against the documented model (plants.quadrotor_6dof, numpy) under the
+    """One period of the compiled step against the documented model (plants.quadrotor_trajectory, numpy) under the
     integrator, the thrust saturation, the rotor mapping and the envelope, from random states and commands."""
     from uavgym.effects.saturation import saturate_about
-    from uavgym.envs.quadrotor_6dof import TrajectoryBatch
+    from uavgym.envs.quadrotor_trajectory import QuadrotorTrajectoryBatch
     from uavgym.integrators import integrate_zoh
     from uavgym.perturbations import perturb
-    from uavgym.plants import quadrotor_6dof as plant
-    from uavgym.scenarios.quadrotor_6dof import get_scenario
+    from uavgym.plants import quadrotor_trajectory as plant
+    from uavgym.scenarios.quadrotor_trajectory import get_scenario
 
     scenario = get_scenario("randomized") if perturbation is None else perturb(get_scenario("randomized"), perturbation)
     n = 300
-    batch = TrajectoryBatch(scenario, n, TrackingReward())
+    batch = QuadrotorTrajectoryBatch(scenario, n, TrackingReward())
     batch.reset([np.random.default_rng(i) for i in range(n)], range(n))
     rng = np.random.default_rng(1)
     batch.x = np.concatenate([rng.uniform(-3, 3, (n, 3)), rng.uniform(-1.4, 1.4, (n, 3)), rng.uniform(-3, 3, (n, 3)),
@@ -103,7 +103,7 @@ def test_trajectory_compiled_step_matches_its_python_source(scenario, shape):
 
 @needs_kernels
 def test_trajectory_compiled_step_matches_its_python_source_when_the_state_diverges():
-    from uavgym.plants.quadrotor_6dof import QuadrotorParams
+    from uavgym.plants.quadrotor_trajectory import QuadrotorParams
 
     env_id = "uavgym/QuadrotorTrajectory-v0"
     params = QuadrotorParams(thrust_max=1e300)
@@ -123,7 +123,7 @@ def test_trajectory_compiled_step_matches_its_python_source_when_the_state_diver
 
 @needs_kernels
 def test_trajectory_compiled_step_without_disturbance_matches_its_python_source():
-    from uavgym.scenarios.quadrotor_6dof import get_scenario
+    from uavgym.scenarios.quadrotor_trajectory import get_scenario
 
     scenario = dataclasses.replace(get_scenario("randomized"), name="calm", disturbance=None)
     env_id = "uavgym/QuadrotorTrajectory-v0"
@@ -162,11 +162,11 @@ def test_delay_integrate_kernel_matches_the_numpy_integrator():
 
 @pytest.mark.parametrize("scenario", ["paper", "paper-nominal"])
 def test_trajectory_fixed_start_sets_what_the_per_copy_draws_set(scenario):
-    from uavgym.envs.quadrotor_6dof import DEFAULT_REWARD, TrajectoryBatch
-    from uavgym.scenarios.quadrotor_6dof import get_scenario
+    from uavgym.envs.quadrotor_trajectory import DEFAULT_REWARD, QuadrotorTrajectoryBatch
+    from uavgym.scenarios.quadrotor_trajectory import get_scenario
 
-    fast = TrajectoryBatch(get_scenario(scenario), 5, DEFAULT_REWARD)
-    slow = TrajectoryBatch(get_scenario(scenario), 5, DEFAULT_REWARD)
+    fast = QuadrotorTrajectoryBatch(get_scenario(scenario), 5, DEFAULT_REWARD)
+    slow = QuadrotorTrajectoryBatch(get_scenario(scenario), 5, DEFAULT_REWARD)
     slow._draws_nothing = False  # the per-copy loop
     rows = np.array([0, 2, 3])
     rngs = [np.random.default_rng(i) for i in rows]
@@ -178,7 +178,7 @@ def test_trajectory_fixed_start_sets_what_the_per_copy_draws_set(scenario):
         assert getattr(fast, name).tobytes() == getattr(slow, name).tobytes(), name
     if fast.disturbance is not None:
         assert fast.disturbance.params.tobytes() == slow.disturbance.params.tobytes()
-    randomized = TrajectoryBatch(get_scenario("randomized"), 2, DEFAULT_REWARD)
+    randomized = QuadrotorTrajectoryBatch(get_scenario("randomized"), 2, DEFAULT_REWARD)
     randomized.reset([np.random.default_rng(0), np.random.default_rng(1)], [0, 1])
     assert randomized._draws_nothing is False
 

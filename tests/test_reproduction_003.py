@@ -16,7 +16,7 @@ import pytest
 
 from baselines.reproduction import PAPERS, run_reproduction
 from baselines.reproduction import paper003
-from uavgym.scenarios.quadrotor_6dof import get_scenario
+from uavgym.scenarios.quadrotor_trajectory import get_scenario
 
 pytestmark = pytest.mark.slow
 

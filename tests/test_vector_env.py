@@ -357,13 +357,13 @@ def test_step_kernel_matches_the_numpy_model(perturbation):
     """One period of the compiled step against the documented model (plants.quadrotor_attitude, numpy) under
     the integrator, the saturation and the envelope, from random states and commands."""
     from uavgym.effects.saturation import saturate, saturated
-    from uavgym.envs.quadrotor_attitude import AttitudeBatch
+    from uavgym.envs.quadrotor_attitude import QuadrotorAttitudeBatch
     from uavgym.integrators import integrate_zoh
     from uavgym.perturbations import perturb
 
     scenario = get_scenario("randomized") if perturbation is None else perturb(get_scenario("randomized"), perturbation)
     n = 400
-    batch = AttitudeBatch(scenario, n, TrackingReward())
+    batch = QuadrotorAttitudeBatch(scenario, n, TrackingReward())
     batch.reset([np.random.default_rng(i) for i in range(n)], range(n))
     rng = np.random.default_rng(1)
     batch.x = np.concatenate([rng.uniform(-1.3, 1.3, (n, 3)), rng.uniform(-35, 35, (n, 3))], axis=1)
@@ -418,10 +418,10 @@ def test_compiled_step_matches_its_python_source_when_the_state_diverges():
 
 
 def test_reference_table_is_the_reference_evaluated_step_by_step():
-    from uavgym.envs.quadrotor_attitude import AttitudeBatch
+    from uavgym.envs.quadrotor_attitude import QuadrotorAttitudeBatch
 
     for scenario in SCENARIOS.values():
-        batch = AttitudeBatch(scenario, 1, TrackingReward())
+        batch = QuadrotorAttitudeBatch(scenario, 1, TrackingReward())
         steps = np.arange(scenario.num_steps + 1)
         direct = np.stack([scenario.reference(np.array([k * scenario.control_period]))[0] for k in steps])
         assert batch._reference_table.tobytes() == direct.tobytes(), scenario.name
@@ -429,10 +429,10 @@ def test_reference_table_is_the_reference_evaluated_step_by_step():
 
 @pytest.mark.parametrize("scenario", ["paper", "paper-step", "nominal"])
 def test_fixed_start_shortcut_sets_what_the_per_copy_draws_set(scenario):
-    from uavgym.envs.quadrotor_attitude import AttitudeBatch
+    from uavgym.envs.quadrotor_attitude import QuadrotorAttitudeBatch
 
-    fast = AttitudeBatch(get_scenario(scenario), 5, TrackingReward())
-    slow = AttitudeBatch(get_scenario(scenario), 5, TrackingReward())
+    fast = QuadrotorAttitudeBatch(get_scenario(scenario), 5, TrackingReward())
+    slow = QuadrotorAttitudeBatch(get_scenario(scenario), 5, TrackingReward())
     slow._draws_nothing = False  # the per-copy loop
     rows = np.array([0, 2, 3])
     rngs = [np.random.default_rng(i) for i in rows]
@@ -444,7 +444,7 @@ def test_fixed_start_shortcut_sets_what_the_per_copy_draws_set(scenario):
         assert getattr(fast, name).tobytes() == getattr(slow, name).tobytes(), name
     if fast.disturbance is not None:
         assert fast.disturbance.params.tobytes() == slow.disturbance.params.tobytes()
-    randomized = AttitudeBatch(get_scenario("randomized"), 2, TrackingReward())
+    randomized = QuadrotorAttitudeBatch(get_scenario("randomized"), 2, TrackingReward())
     randomized.reset([np.random.default_rng(0), np.random.default_rng(1)], [0, 1])
     assert randomized._draws_nothing is False
 
@@ -457,7 +457,7 @@ TRAJECTORY_ID = "uavgym/QuadrotorTrajectory-v0"
 @pytest.mark.parametrize("env_id", [TRAJECTORY_ID, "uavgym/QuadrotorTrajectory-Residual-v0"])
 @pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
 def test_trajectory_vector_env_matches_sync_vector_env(env_id, mode):
-    from uavgym.scenarios.quadrotor_6dof import get_scenario as trajectory_scenario
+    from uavgym.scenarios.quadrotor_trajectory import get_scenario as trajectory_scenario
 
     short = dataclasses.replace(
         trajectory_scenario("randomized"), name="short-randomized", duration=0.1, steady_state_from=0.0

@@ -2,7 +2,7 @@
 
 Paper: "Non-singular predefined-time backstepping sliding mode trajectory tracking control for quadrotor
 UAVs" (an English rewrite; the original was not found). It compares its NPBSSM with ITBSSM, ABS, EVBSSM and
-CLBS (:mod:`baselines.quadrotor_6dof`; the paper gives no equations for the four rivals, ours are standard
+CLBS (:mod:`baselines.quadrotor_trajectory`; the paper gives no equations for the four rivals, ours are standard
 published forms, cited in their docstrings).
 
 Two experiments on ``uavgym/QuadrotorTrajectory-v0`` with seed :data:`SEED` (both scenarios are
@@ -11,7 +11,7 @@ deterministic; the five controllers of a scenario run as one batch of the env's 
 
 1. **Table 1** (scenario ``paper``, with the lumped disturbance): RMSE_x, RMSE_y, RMSE_z, RMSE_psi and
    SDTE of the five controllers, exactly as the paper defines them: the env's ``rmse_x_m``, ...,
-   ``sdte_m`` (:meth:`uavgym.envs.quadrotor_6dof.QuadrotorTrajectoryEnv.episode_metrics`, i.e.
+   ``sdte_m`` (:meth:`uavgym.envs.quadrotor_trajectory.QuadrotorTrajectoryEnv.episode_metrics`, i.e.
    :func:`uavgym.metrics.rmse_per_axis` and :func:`uavgym.metrics.sdte`) over the samples from the window
    start of :class:`Settings` (our reading: the paper's predefined-time bound 2 T_c = 6 s; the paper's own
    numbers cannot include its 5.4 m initial z error). The whole-run values are printed too.
@@ -34,15 +34,15 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from baselines.quadrotor_6dof import ABS, CLBS, EVBSSM, ITBSSM, NPBSSM, BacksteppingGains6, NPBSSMGains
+from baselines.quadrotor_trajectory import ABS, CLBS, EVBSSM, ITBSSM, NPBSSM, BacksteppingGains6, NPBSSMGains
 from baselines.reproduction.report import (
     TIE_REL, FigureWriter, Probe, Table, claim, claims_table, jsonable, lower, probe, seconds,
 )
 from baselines.reproduction.runner import Plan, Trajectory, episode_metrics, group
 from uavgym import metrics
-from uavgym.envs.quadrotor_6dof import CONVERGENCE_BAND
-from uavgym.plants.quadrotor_6dof import QuadrotorParams
-from uavgym.scenarios.quadrotor_6dof import get_scenario
+from uavgym.envs.quadrotor_trajectory import CONVERGENCE_BAND
+from uavgym.plants.quadrotor_trajectory import QuadrotorParams
+from uavgym.scenarios.quadrotor_trajectory import get_scenario
 
 PAPER = "003"
 TITLE = "Non-singular predefined-time backstepping sliding mode (NPBSSM) trajectory tracking of a quadrotor"
@@ -351,10 +351,10 @@ def discussion(res: Results) -> str:
   paper's initial z error of {z0:.1f} m NPBSSM's commanded thrust reaches {res.convergence['paper']['peak_thrust_N']:.1f} N
   per rotor on `paper-nominal`; under the limits every controller climbs at its envelope. We
   added, for all five alike, an acceleration envelope, anti-windup and attitude-priority mixing
-  (`baselines/quadrotor_6dof/dual_loop.py`); the sensitivity table reruns the claims with twice the limit on
+  (`baselines/quadrotor_trajectory/dual_loop.py`); the sensitivity table reruns the claims with twice the limit on
   `paper-nominal`.
 - **The paper's rivals are not specified**, so their numbers cannot be matched; ours are standard forms
-  with one hand-set pass each (docstring of `baselines/quadrotor_6dof/__init__.py`). The paper's ranking
+  with one hand-set pass each (docstring of `baselines/quadrotor_trajectory/__init__.py`). The paper's ranking
   (ABS and EVBSSM far behind) does not appear: with the same c1, c2 the rivals differ only in their robust
   terms, which matter little against the lumped disturbance (at most {d_max:.2f} m/s^2 here).
 - **NPBSSM's own numbers are of the paper's order** (at most twice the paper's) {order}.

@@ -48,7 +48,7 @@ TERMINATION_REASONS = {
 }
 
 
-class AttitudeBatch(PlantBatch):
+class QuadrotorAttitudeBatch(PlantBatch):
     """N copies of the attitude plant in one scenario, stepped together (the batch-first core of the env).
 
     Holds the true state, the per-copy plant inertia and the scenario's disturbance (sinusoids plus a held-out
@@ -238,7 +238,7 @@ class QuadrotorAttitudeEnv(BatchEnv):
     else raises a ValueError naming it, before the env changes).
     """
 
-    batch_type = AttitudeBatch
+    batch_type = QuadrotorAttitudeBatch
     headline_metric = "ss_rms_rad"
     """The :meth:`episode_metrics` key the learned-vs-model-based comparison is about: steady-state RMS attitude error (paper 000's comparison)."""
 

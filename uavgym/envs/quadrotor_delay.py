@@ -45,7 +45,7 @@ TERMINATION_REASONS = {
 }
 
 
-class DelayBatch(PlantBatch):
+class QuadrotorDelayBatch(PlantBatch):
     """N copies of a paper-002 plant with delays in one scenario, stepped together (the env's batch-first core).
 
     Per control period: the command is saturated (:func:`uavgym.effects.saturation.saturate_about`, around the
@@ -242,7 +242,7 @@ class QuadrotorDelayEnv(BatchEnv):
     else raises a ValueError naming it, before the env changes).
     """
 
-    batch_type = DelayBatch
+    batch_type = QuadrotorDelayBatch
     headline_metric = "rms"
     """The :meth:`episode_metrics` key the learned-vs-model-based comparison is about: steady-state RMS of the tracking-error norm (paper 002's attitude/altitude comparison)."""
 

@@ -1,6 +1,6 @@
 """The quadrotor attitude plant's control period, written once (compiled with numba, or run as Python).
 
-:func:`step` is the whole period of :class:`uavgym.envs.quadrotor_attitude.AttitudeBatch`, copy by copy:
+:func:`step` is the whole period of :class:`uavgym.envs.quadrotor_attitude.QuadrotorAttitudeBatch`, copy by copy:
 saturation (:func:`uavgym.kernels.scalar.clip`), ``substeps`` RK4 steps (:data:`rk4`, the one RK4 of
 :mod:`uavgym.kernels.rk4`) of :func:`derivatives` with the torque held and the scenario's disturbance
 (sinusoids ``d_i(t) = A_i sin(w_i t + phi_i)`` plus a held-out step) evaluated at each stage's time, the

@@ -1,5 +1,5 @@
 """The delay env's quadrotor plant over one control period with the input held, written once (compiled with
-numba, or run as Python): what :meth:`uavgym.envs.quadrotor_delay.DelayBatch._integrate` runs.
+numba, or run as Python): what :meth:`uavgym.envs.quadrotor_delay.QuadrotorDelayBatch._integrate` runs.
 
 :func:`integrate_quadrotor` is RK4 (:mod:`uavgym.kernels.rk4`, the arithmetic of
 :func:`uavgym.integrators.integrate_zoh`) over the rotational model (32) and the altitude model (33) of

@@ -15,12 +15,12 @@ from uavgym.effects.disturbances import (
 from uavgym.effects.noise import MeasurementNoiseState
 from uavgym.envs.base import BatchEnv, with_plant
 from uavgym.envs.batch import Period, PlantBatch
-from uavgym.plants import quadrotor_6dof as plant
+from uavgym.plants import quadrotor_trajectory as plant
 from uavgym.references import RampSinusoid
 from uavgym.render import Scene, euler_rotation
 from uavgym.rewards import TrackingReward
 from uavgym.scaling import fine_error
-from uavgym.scenarios.quadrotor_6dof import TrajectoryScenario, get_scenario
+from uavgym.scenarios.quadrotor_trajectory import TrajectoryScenario, get_scenario
 
 OBS_POSITION = 1.0
 """Position-error scale of the observation (m)."""
@@ -59,12 +59,12 @@ TERMINATION_REASONS = {
 }
 
 
-class TrajectoryBatch(PlantBatch):
+class QuadrotorTrajectoryBatch(PlantBatch):
     """N copies of the 6-DOF plant in one scenario, stepped together (the batch-first core of the env).
 
     Holds the true state, the per-copy plant mass, inertia and reference parameters, and the scenario's
     lumped disturbance (plus a held-out step) and measurement noise; its control period is
-    :func:`uavgym.kernels.quadrotor_6dof.step` (the thrusts are clipped about the middle of their range,
+    :func:`uavgym.kernels.quadrotor_trajectory.step` (the thrusts are clipped about the middle of their range,
     mapped onto U1..U4 by paper 003's rotor mapping and held over the period).
     """
 
@@ -153,9 +153,9 @@ class TrajectoryBatch(PlantBatch):
         }
 
     def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
-        """One control period through :func:`uavgym.kernels.quadrotor_6dof.step` (saturation, rotor mapping,
+        """One control period through :func:`uavgym.kernels.quadrotor_trajectory.step` (saturation, rotor mapping,
         RK4, envelope, truth, the applied U1..U4 as ``body_input``, and the observation of the new state)."""
-        from uavgym.kernels import quadrotor_6dof as kernel
+        from uavgym.kernels import quadrotor_trajectory as kernel
 
         n, p, dist, step = self.num_envs, self.scenario.plant, self._sum, self._step
         x_new, applied, body, err, d_now = (np.empty((n, k)) for k in (12, 4, 4, 4, 6))
@@ -181,7 +181,7 @@ class TrajectoryBatch(PlantBatch):
 class QuadrotorTrajectoryEnv(BatchEnv):
     """Quadrotor 6-DOF trajectory tracking with rotor-thrust limits and lumped disturbances (paper 003).
 
-    The plant is paper 003's Newton-Euler model (:mod:`uavgym.plants.quadrotor_6dof`): translational
+    The plant is paper 003's Newton-Euler model (:mod:`uavgym.plants.quadrotor_trajectory`): translational
     accelerations from the total thrust U1 and the attitude, Euler-angle accelerations from U2..U4 with the
     gyroscopic coupling terms, lumped disturbances d1..d6 on every channel. The task is to follow the
     scenario's position-and-yaw reference with four rotor thrusts.
@@ -190,7 +190,7 @@ class QuadrotorTrajectoryEnv(BatchEnv):
 
     ``Box(-1, 1, (4,), float32)``: normalised rotor thrusts F1..F4; ``F = thrust_min + (a + 1) / 2 *
     (thrust_max - thrust_min)``, i.e. -1 is a stopped rotor and +1 full thrust (10 N by default, our
-    choice, see :class:`~uavgym.plants.quadrotor_6dof.QuadrotorParams`); hover is a = -0.02. Actions
+    choice, see :class:`~uavgym.plants.quadrotor_trajectory.QuadrotorParams`); hover is a = -0.02. Actions
     outside [-1, 1], NaN/inf or of the wrong shape raise.
 
     ## Observation space
@@ -225,7 +225,7 @@ class QuadrotorTrajectoryEnv(BatchEnv):
 
     ## Starting state and scenarios
 
-    Set by the scenario (:mod:`uavgym.scenarios.quadrotor_6dof`): ``paper`` (default), ``paper-nominal``,
+    Set by the scenario (:mod:`uavgym.scenarios.quadrotor_trajectory`): ``paper`` (default), ``paper-nominal``,
     ``randomized``.
 
     ## Episode end
@@ -256,7 +256,7 @@ class QuadrotorTrajectoryEnv(BatchEnv):
     else raises a ValueError naming it, before the env changes).
     """
 
-    batch_type = TrajectoryBatch
+    batch_type = QuadrotorTrajectoryBatch
     headline_metric = "sdte_m"
     """The :meth:`episode_metrics` key the learned-vs-model-based comparison is about: steady-state SDTE of the position (paper 003's Table 1)."""
 

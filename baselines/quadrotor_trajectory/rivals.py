@@ -1,8 +1,8 @@
 """The four rivals of paper 003's Table 1 for ``uavgym/QuadrotorTrajectory-v0`` (ITBSSM, ABS, EVBSSM, CLBS):
 standard forms of each (the paper gives no equations for them), in both loops of the shared dual-loop
-structure (:mod:`baselines.quadrotor_6dof.dual_loop`) on the same linear backstepping gains c1, c2 of each
+structure (:mod:`baselines.quadrotor_trajectory.dual_loop`) on the same linear backstepping gains c1, c2 of each
 loop (:data:`POSITION_BACKSTEPPING`, :data:`ATTITUDE_BACKSTEPPING`); no observer. Tuning: the package
-docstring (:mod:`baselines.quadrotor_6dof`). ``act`` runs compiled (:mod:`baselines.kernels_quadrotor_6dof`);
+docstring (:mod:`baselines.quadrotor_trajectory`). ``act`` runs compiled (:mod:`baselines.kernels_quadrotor_trajectory`);
 the law classes here hold the gains and state and are the tests' oracle."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from baselines.command_filter import signed_power
-from baselines.quadrotor_6dof.dual_loop import ChannelLaw, DualLoopController, LoopGains, sat_unit
+from baselines.quadrotor_trajectory.dual_loop import ChannelLaw, DualLoopController, LoopGains, sat_unit
 from uavgym.validation import require_nonnegative, require_positive
 
 

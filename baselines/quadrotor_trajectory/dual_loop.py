@@ -17,14 +17,14 @@ written once in :class:`DualLoopController`:
 4. **Attitude loop.** The same kind of channel law on phi, theta, psi (with its own gains) gives angular
    accelerations; U2..U4 = I (a - gyroscopic terms) inverts paper 003's rotational equations.
 5. **Mixer with attitude priority** (:func:`allocate_thrusts`): F1..F4 = M^-1 U (paper 003's rotor mapping,
-   :func:`uavgym.plants.quadrotor_6dof.inputs_to_thrusts`), with U1 first moved into the range where the
+   :func:`uavgym.plants.quadrotor_trajectory.inputs_to_thrusts`), with U1 first moved into the range where the
    torques U2..U4 still fit inside the rotor limits (our choice; without it a large thrust demand saturates
    all four rotors and removes every torque).
 
 A controller is this structure with one :class:`ChannelLaw` subclass in both loops (its own gains in each)
 and, for NPBSSM, a disturbance observer (:meth:`DualLoopController.make_observer`).
 
-``act`` is written once, for all five, in :func:`baselines.kernels_quadrotor_6dof.dual_loop_act` (compiled, or
+``act`` is written once, for all five, in :func:`baselines.kernels_quadrotor_trajectory.dual_loop_act` (compiled, or
 its Python source with ``use_kernel = False`` or kernels off), with the channel law picked by the law class's
 ``kernel_law``. The objects here (channel laws, filter, observer) hold the gains and the state the kernel
 updates in place; their numpy methods are the same equations batch-first, the oracle that
@@ -41,10 +41,10 @@ import numpy as np
 from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.effects.saturation import saturate
 from uavgym.kernels import python_of
-from uavgym.plants.quadrotor_6dof import QuadrotorParams, inputs_to_thrusts, thrust_direction
+from uavgym.plants.quadrotor_trajectory import QuadrotorParams, inputs_to_thrusts, thrust_direction
 
 if TYPE_CHECKING:
-    from baselines.quadrotor_6dof.npbssm import PredefinedTimeDisturbanceObserver
+    from baselines.quadrotor_trajectory.npbssm import PredefinedTimeDisturbanceObserver
 
 MAX_TILT_COMMAND = 0.6
 """|phi_d|, |theta_d| are saturated at this (rad, ~34 deg): our choice, half the env's 1.2 rad bound."""
@@ -155,7 +155,7 @@ class ChannelLaw:
     Subclasses implement :meth:`command` (which must not change the law's state) and :meth:`advance`
     (which integrates it over one period in place, holding the channels in ``hold``); :meth:`start`
     re-initialises the copies in a boolean mask. They keep their gains dataclass in ``g``. For the kernel
-    they name their law (``kernel_law``, a key of :data:`baselines.kernels_quadrotor_6dof.LAWS`), the
+    they name their law (``kernel_law``, a key of :data:`baselines.kernels_quadrotor_trajectory.LAWS`), the
     attribute holding their one state (N, 3) (``state_name``; None for a law without state) and any
     constants of the law that follow their gains in the kernel's gain vector (``kernel_constants``).
     """
@@ -168,9 +168,9 @@ class ChannelLaw:
         self.shape = shape
 
     def kernel_gains(self) -> np.ndarray:
-        """The gain vector of :func:`baselines.kernels_quadrotor_6dof.dual_loop_act`: the gains in the order of
+        """The gain vector of :func:`baselines.kernels_quadrotor_trajectory.dual_loop_act`: the gains in the order of
         its ``GAIN_FIELDS``, then ``kernel_constants``."""
-        from baselines import kernels_quadrotor_6dof as k
+        from baselines import kernels_quadrotor_trajectory as k
 
         fields = k.GAIN_FIELDS[k.LAWS[self.kernel_law]]
         return np.array([float(getattr(self.g, f)) for f in fields] + [float(c) for c in self.kernel_constants])
@@ -234,14 +234,14 @@ class DualLoopController:
         """The filtered attitude command [phi_c, theta_c, psi_d] (N, 3) of the last ``act``, rad."""
         self.envelope = acceleration_envelope(self.model)
         self.use_kernel = True
-        """Run :func:`baselines.kernels_quadrotor_6dof.dual_loop_act` compiled (True) or as its Python source
+        """Run :func:`baselines.kernels_quadrotor_trajectory.dual_loop_act` compiled (True) or as its Python source
         (False): the same arithmetic."""
         self._kernel_args = self._build_kernel_args()
 
     def _build_kernel_args(self) -> tuple:
-        """The kernel's arguments from ``params`` to ``previous`` (:func:`baselines.kernels_quadrotor_6dof.dual_loop_act`):
+        """The kernel's arguments from ``params`` to ``previous`` (:func:`baselines.kernels_quadrotor_trajectory.dual_loop_act`):
         arrays that alias the state of the laws, the filter and the observer, so the kernel updates them."""
-        from baselines import kernels_quadrotor_6dof as k
+        from baselines import kernels_quadrotor_trajectory as k
 
         p, n = self.model, self.num_envs
         params = np.empty(k.NUM_PARAMS)
@@ -284,8 +284,8 @@ class DualLoopController:
 
     def act(self, m: Measurement) -> np.ndarray:
         """Rotor thrusts F1..F4 (N, 4) for the measurement (the module docstring's steps 1-5, in
-        :func:`baselines.kernels_quadrotor_6dof.dual_loop_act`)."""
-        from baselines import kernels_quadrotor_6dof as k
+        :func:`baselines.kernels_quadrotor_trajectory.dual_loop_act`)."""
+        from baselines import kernels_quadrotor_trajectory as k
 
         n = self.num_envs
         m.check_shapes(f"{type(self).__name__} (6-DOF quadrotor)", n, 12, 4, 4)

@@ -1,7 +1,7 @@
 """Paper 003's expert for ``uavgym/QuadrotorTrajectory-v0``: non-singular predefined-time backstepping
 sliding mode control (NPBSSM) in both loops of the shared dual-loop structure
-(:mod:`baselines.quadrotor_6dof.dual_loop`), with the paper's predefined-time disturbance observer. ``act`` runs compiled
-(:mod:`baselines.kernels_quadrotor_6dof`); the numpy classes here hold the gains and state and are the
+(:mod:`baselines.quadrotor_trajectory.dual_loop`), with the paper's predefined-time disturbance observer. ``act`` runs compiled
+(:mod:`baselines.kernels_quadrotor_trajectory`); the numpy classes here hold the gains and state and are the
 tests' oracle."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from baselines.command_filter import signed_power
-from baselines.quadrotor_6dof.dual_loop import ChannelLaw, DualLoopController, LoopGains
+from baselines.quadrotor_trajectory.dual_loop import ChannelLaw, DualLoopController, LoopGains
 from uavgym.control import ControlSpec
-from uavgym.plants.quadrotor_6dof import QuadrotorParams, accelerations, thrusts_to_inputs
+from uavgym.plants.quadrotor_trajectory import QuadrotorParams, accelerations, thrusts_to_inputs
 from uavgym.validation import require_positive
 
 
@@ -50,7 +50,7 @@ class PredefinedTimeDisturbanceObserver:
         D_hat = iota sigma + zeta tanh(eta sigma / (|sigma| + beta)) + k_l sig^l(sigma) + k_r sig^r(sigma)
 
     per channel, with v = [x_dot, y_dot, z_dot, phi_dot, theta_dot, psi_dot] the measured velocities and
-    f(x, U) the nominal model's accelerations (:func:`uavgym.plants.quadrotor_6dof.accelerations`) under
+    f(x, U) the nominal model's accelerations (:func:`uavgym.plants.quadrotor_trajectory.accelerations`) under
     the thrusts applied over the last period. The printed observer has sigma on both sides and "+ G u +
     f(Theta)" on the right of sigma_dot; this reading keeps its terms (linear, tanh and two fractional
     powers of the innovation, the model G u + f) with sigma the velocity innovation, so that
@@ -183,7 +183,7 @@ class NPBSSMLaw(ChannelLaw):
 class NPBSSM(DualLoopController):
     """Paper 003's expert: non-singular predefined-time backstepping sliding mode control (NPBSSM) in both
     loops (:class:`NPBSSMLaw`) with the disturbance observer (:class:`PredefinedTimeDisturbanceObserver`),
-    in the shared dual-loop structure (:mod:`baselines.quadrotor_6dof.dual_loop`).
+    in the shared dual-loop structure (:mod:`baselines.quadrotor_trajectory.dual_loop`).
 
     Position loop: the paper's k1 = k2 = 1, alpha = 1.5, gamma = 0.6, T_c = 3 s; our lambda1 = lambda2 = 1,
     v1 = v2 = 1e-3. Attitude loop (**ours**, the paper gives none): T_c = 0.5 s, six times faster than the

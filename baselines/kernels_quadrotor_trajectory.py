@@ -1,10 +1,10 @@
-"""Paper 003's five controllers, ``act`` written once: :meth:`baselines.quadrotor_6dof.dual_loop.DualLoopController.act`
-(and so :class:`~baselines.quadrotor_6dof.NPBSSM`, ``ITBSSM``, ``ABS``, ``EVBSSM``, ``CLBS``) runs
+"""Paper 003's five controllers, ``act`` written once: :meth:`baselines.quadrotor_trajectory.dual_loop.DualLoopController.act`
+(and so :class:`~baselines.quadrotor_trajectory.NPBSSM`, ``ITBSSM``, ``ABS``, ``EVBSSM``, ``CLBS``) runs
 :func:`dual_loop_act`, compiled with numba or, with kernels off (:func:`uavgym.kernels.enabled`) or
 ``use_kernel = False``, as this Python source.
 
 Design: one kernel for all five, the shared structure written once and the channel law picked by a law id.
-:func:`dual_loop_act` is the dual loop of :mod:`baselines.quadrotor_6dof.dual_loop` for one copy at a time
+:func:`dual_loop_act` is the dual loop of :mod:`baselines.quadrotor_trajectory.dual_loop` for one copy at a time
 (disturbance observer, position loop with the acceleration envelope and conditional integration, decoupling,
 attitude-command filter, attitude loop, mixer with attitude priority); at each channel it calls
 :func:`law_start` and :func:`law_command`, which dispatch on the law id (:data:`LAWS`) to one small function
@@ -14,10 +14,10 @@ one cache entry). Each law has at most one state per channel (NPBSSM's and ITBSS
 theta_hat, CLBS's funnel start rho0; none for EVBSSM), so a loop's law state is one (N, 3) array, and its
 gains are one vector laid out as :data:`GAIN_FIELDS` (the gains dataclass's field names, in that order).
 
-The equations are the docstrings of the numpy classes (:class:`~baselines.quadrotor_6dof.npbssm.NPBSSMLaw`,
-:class:`~baselines.quadrotor_6dof.npbssm.PredefinedTimeDisturbanceObserver`, the laws of
-:mod:`baselines.quadrotor_6dof.rivals`, :class:`~baselines.quadrotor_6dof.dual_loop.AttitudeCommandFilter`,
-:func:`~baselines.quadrotor_6dof.dual_loop.allocate_thrusts`); their numpy methods stay as the test oracle:
+The equations are the docstrings of the numpy classes (:class:`~baselines.quadrotor_trajectory.npbssm.NPBSSMLaw`,
+:class:`~baselines.quadrotor_trajectory.npbssm.PredefinedTimeDisturbanceObserver`, the laws of
+:mod:`baselines.quadrotor_trajectory.rivals`, :class:`~baselines.quadrotor_trajectory.dual_loop.AttitudeCommandFilter`,
+:func:`~baselines.quadrotor_trajectory.dual_loop.allocate_thrusts`); their numpy methods stay as the test oracle:
 ``tests/test_expert_kernels.py`` writes the dual loop in numpy from them and checks this kernel against it
 (to 1e-12: numpy's ``power``, ``exp``, ``arctan`` and ``tanh`` are its own SIMD routines where this calls the
 C library's; every sum and product is in numpy's order, and ``|x| ** 0.5`` is a square root as in numpy).
@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from uavgym.kernels import njit
-from uavgym.kernels.quadrotor_6dof import wrap_angle
+from uavgym.kernels.quadrotor_trajectory import wrap_angle
 from uavgym.kernels.scalar import clip, sign
 
 LAWS = {"npbssm": 0, "itbssm": 1, "abs": 2, "evbssm": 3, "clbs": 4}
@@ -53,10 +53,10 @@ GAIN_FIELDS = {
     CLBS: ("c1", "c2", "rho_inf", "rate", "rho0_factor", "rho0_min"),
 }
 """The layout of a loop's gain vector per law: these fields of its gains dataclass, in this order, then the
-law class's ``kernel_constants`` (CLBS: :data:`~baselines.quadrotor_6dof.rivals.XI_LIMIT`)."""
+law class's ``kernel_constants`` (CLBS: :data:`~baselines.quadrotor_trajectory.rivals.XI_LIMIT`)."""
 
 OBSERVER_FIELDS = ("iota", "zeta", "eta", "beta", "k_l", "k_r", "l", "r")
-"""The layout of the observer's gain vector: these fields of :class:`~baselines.quadrotor_6dof.npbssm.ObserverGains`."""
+"""The layout of the observer's gain vector: these fields of :class:`~baselines.quadrotor_trajectory.npbssm.ObserverGains`."""
 
 # layout of the ``params`` vector (see DualLoopController._build_kernel_args)
 MASS, GRAVITY, IX, IY, IZ, ARM, DRAG, THRUST_MIN, THRUST_MAX, DT, FILTER_OMEGA, MAX_TILT, MIN_VERTICAL = range(13)
@@ -79,13 +79,13 @@ def signed_power(x, a):
 
 @njit
 def smooth_power(s, gamma, v):
-    """q(s) = s^2 / (s^2 + v) sig^(1-gamma)(s), as :func:`baselines.quadrotor_6dof.npbssm._smooth_power`."""
+    """q(s) = s^2 / (s^2 + v) sig^(1-gamma)(s), as :func:`baselines.quadrotor_trajectory.npbssm._smooth_power`."""
     return sign(s) * power(abs(s), 3.0 - gamma) / (s * s + v)
 
 
 @njit
 def smooth_power_slope(s, gamma, v):
-    """q'(s) of :func:`smooth_power`, as :func:`baselines.quadrotor_6dof.npbssm._smooth_power`."""
+    """q'(s) of :func:`smooth_power`, as :func:`baselines.quadrotor_trajectory.npbssm._smooth_power`."""
     a = abs(s)
     den = s * s + v
     return (3.0 - gamma) * power(a, 2.0 - gamma) / den - 2.0 * power(a, 4.0 - gamma) / (den * den)
@@ -94,7 +94,7 @@ def smooth_power_slope(s, gamma, v):
 @njit(inline=True)
 def npbssm(e, e_dot, r_ddot, d_hat, integral, g):
     """NPBSSM's commanded acceleration v and the integrand sig^alpha(e) of its integral, one channel
-    (:class:`~baselines.quadrotor_6dof.npbssm.NPBSSMLaw`)."""
+    (:class:`~baselines.quadrotor_trajectory.npbssm.NPBSSMLaw`)."""
     k1, k2, alpha, gamma, tc, lambda1, lambda2, v1, v2 = g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8]
     c = np.pi / (2.0 * gamma * tc)
     sig_a = signed_power(e, alpha)
@@ -112,7 +112,7 @@ def npbssm(e, e_dot, r_ddot, d_hat, integral, g):
 
 @njit(inline=True)
 def itbssm(e, e_dot, r_ddot, integral, g):
-    """ITBSSM's v and the integrand sig^rho(e2), one channel (:class:`~baselines.quadrotor_6dof.rivals.ITBSSMLaw`)."""
+    """ITBSSM's v and the integrand sig^rho(e2), one channel (:class:`~baselines.quadrotor_trajectory.rivals.ITBSSMLaw`)."""
     c1, c3, rho, k_s, k, phi = g[0], g[2], g[3], g[4], g[5], g[6]
     e2 = e_dot + c1 * e
     p = signed_power(e2, rho)
@@ -122,7 +122,7 @@ def itbssm(e, e_dot, r_ddot, integral, g):
 
 @njit(inline=True)
 def abs_law(e, e_dot, r_ddot, theta_hat, g):
-    """ABS's v and the adaptation rate gamma_a e2, one channel (:class:`~baselines.quadrotor_6dof.rivals.ABSLaw`)."""
+    """ABS's v and the adaptation rate gamma_a e2, one channel (:class:`~baselines.quadrotor_trajectory.rivals.ABSLaw`)."""
     c1, c2, gamma_a = g[0], g[1], g[2]
     e2 = e_dot + c1 * e
     return r_ddot - c1 * e_dot - e - c2 * e2 - theta_hat, gamma_a * e2
@@ -130,7 +130,7 @@ def abs_law(e, e_dot, r_ddot, theta_hat, g):
 
 @njit(inline=True)
 def evbssm(e, e_dot, r_ddot, g):
-    """EVBSSM's v, one channel (:class:`~baselines.quadrotor_6dof.rivals.EVBSSMLaw`)."""
+    """EVBSSM's v, one channel (:class:`~baselines.quadrotor_trajectory.rivals.EVBSSMLaw`)."""
     c1, c2, k, delta0, a, p, phi = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
     s = e_dot + c1 * e
     n = delta0 + (1.0 - delta0) * math.exp(-a * power(abs(s), p))
@@ -140,7 +140,7 @@ def evbssm(e, e_dot, r_ddot, g):
 @njit(inline=True)
 def clbs(e, e_dot, r_ddot, rho0, t, g):
     """CLBS's v, one channel, at time ``t`` of the funnel started at rho0
-    (:class:`~baselines.quadrotor_6dof.rivals.CLBSLaw`; g[6] is the clip of |e / rho|)."""
+    (:class:`~baselines.quadrotor_trajectory.rivals.CLBSLaw`; g[6] is the clip of |e / rho|)."""
     c1, c2, rho_inf, rate, xi_limit = g[0], g[1], g[2], g[3], g[6]
     decay = math.exp(-rate * t)
     span = rho0 - rho_inf
@@ -206,10 +206,10 @@ def maximum(a, b):
 def observe(i, start, y, last_input, params, og, xi, estimate, previous):
     """The disturbance observer of copy ``i``: xi over the last period under the applied thrusts (unless
     ``start``), then D_hat at the measurement ``y[i]`` into ``estimate[i]`` (zero at a start), and ``y[i]``
-    kept as the last measurement (:meth:`~baselines.quadrotor_6dof.npbssm.PredefinedTimeDisturbanceObserver.update`)."""
+    kept as the last measurement (:meth:`~baselines.quadrotor_trajectory.npbssm.PredefinedTimeDisturbanceObserver.update`)."""
     iota, zeta, eta, beta, k_l, k_r, l, r = og[0], og[1], og[2], og[3], og[4], og[5], og[6], og[7]
     if not start:
-        # thrusts_to_inputs, then accelerations(previous, U) of uavgym.plants.quadrotor_6dof
+        # thrusts_to_inputs, then accelerations(previous, U) of uavgym.plants.quadrotor_trajectory
         F1, F2, F3, F4 = last_input[i, 0], last_input[i, 1], last_input[i, 2], last_input[i, 3]
         arm, drag = params[ARM], params[DRAG]
         u1 = F1 + F2 + F3 + F4
@@ -241,7 +241,7 @@ def observe(i, start, y, last_input, params, og, xi, estimate, previous):
 def dual_loop_act(law, has_observer, y, ref, t, last_input, first, fresh, params, lo, hi, position_gains,
                   attitude_gains, position_state, attitude_state, filter_c, filter_c_dot, observer_gains, xi,
                   estimate, previous, attitude_command, out):
-    """One ``act`` of every copy: the steps 1-5 of :mod:`baselines.quadrotor_6dof.dual_loop` with law ``law``.
+    """One ``act`` of every copy: the steps 1-5 of :mod:`baselines.quadrotor_trajectory.dual_loop` with law ``law``.
 
     :param law: a value of :data:`LAWS`
     :param has_observer: run the disturbance observer (NPBSSM); else D_hat = 0 and its arrays are not touched
@@ -252,7 +252,7 @@ def dual_loop_act(law, has_observer, y, ref, t, last_input, first, fresh, params
     :param first: copies whose episode starts now (N,) bool
     :param fresh: copies reset since the last call (N,) bool; cleared here
     :param params: the nominal model, control period and structure constants, laid out as ``MASS ... MIN_VERTICAL``
-    :param lo, hi: the acceleration envelope (3,) (:func:`~baselines.quadrotor_6dof.dual_loop.acceleration_envelope`)
+    :param lo, hi: the acceleration envelope (3,) (:func:`~baselines.quadrotor_trajectory.dual_loop.acceleration_envelope`)
     :param position_gains, attitude_gains: each loop's gains, laid out as ``GAIN_FIELDS[law]``
     :param position_state, attitude_state: each loop's law state (N, 3), updated in place
     :param filter_c, filter_c_dot: the attitude-command filter's state (N, 2), updated in place

@@ -1,11 +1,11 @@
 """The 6-DOF quadrotor's control period, written once (compiled with numba, or run as Python).
 
-:func:`step` is the whole period of :class:`~uavgym.envs.quadrotor_6dof.TrajectoryBatch`, copy by copy: thrust
+:func:`step` is the whole period of :class:`~uavgym.envs.quadrotor_trajectory.QuadrotorTrajectoryBatch`, copy by copy: thrust
 saturation about the middle of the range, paper 003's rotor mapping, RK4 (:data:`rk4`, the one RK4 of
 :mod:`uavgym.kernels.rk4`) over :func:`derivatives` with the lumped disturbance
 (:class:`~uavgym.effects.disturbances.PowerSinusoidSum`, plus a held-out step) evaluated at each stage's time,
 the termination code, the truth and the observation of the new measurement. Its equations are those of
-:mod:`uavgym.plants.quadrotor_6dof` (the documented model, numpy, batch-first), which
+:mod:`uavgym.plants.quadrotor_trajectory` (the documented model, numpy, batch-first), which
 ``tests/test_kernels_other_plants.py`` integrates with :func:`uavgym.integrators.integrate_zoh` to check this
 kernel (to 1e-12: ``sin^p`` is multiplied out here, numpy calls ``pow``).
 """
@@ -159,7 +159,7 @@ def step(
         code[i] = attitude_code(xs, 3, 9, max_tilt, max_rate)
         if code[i] == 0 and not (math.sqrt((e0 * e0 + e1 * e1) + e2 * e2) <= max_position_error):
             code[i] = 4
-        # observation of the new measurement (see TrajectoryBatch.observation)
+        # observation of the new measurement (see QuadrotorTrajectoryBatch.observation)
         for c in range(3):
             obs[i, c] = np.float32(error[i, c] / obs_scale[c])
             obs[i, 3 + c] = np.float32((xs[6 + c] - ref_out[i, 1, c]) / obs_scale[3 + c])

@@ -38,7 +38,7 @@ import numpy as np
 
 from uavgym import perturbations as pert
 from uavgym.effects.disturbances import PowerSinusoidSum, StepDisturbance
-from uavgym.plants.quadrotor_6dof import QuadrotorParams
+from uavgym.plants.quadrotor_trajectory import QuadrotorParams
 from uavgym.references import RampSinusoid
 from uavgym.scenarios import check_measurement_noise, draw_scale, lookup
 from uavgym.validation import require_nonnegative, require_positive, require_scale_range
@@ -84,7 +84,7 @@ class TrajectoryScenario:
     :param measurement_noise: standard deviation of white Gaussian noise on each measured output (the 12
         state entries, :data:`MEASURED_OUTPUTS`; m, rad, m/s, rad/s), or None for exact measurements
     :param step_disturbance: a step on d1..d6 (m/s^2, rad/s^2) added to ``disturbance``, or None
-    :param plant: the plant's nominal parameters (:class:`~uavgym.plants.quadrotor_6dof.QuadrotorParams`);
+    :param plant: the plant's nominal parameters (:class:`~uavgym.plants.quadrotor_trajectory.QuadrotorParams`);
         the controllers are given these as their model
     """
 

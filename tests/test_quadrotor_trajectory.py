@@ -8,16 +8,16 @@ import pytest
 
 import uavgym  # noqa: F401  (registers the env ids)
 from baselines import controller_names, make_controller
-from baselines.quadrotor_6dof.dual_loop import allocate_thrusts, attitude_from_virtual, virtual_from_attitude
-from baselines.quadrotor_6dof.npbssm import NPBSSM, NPBSSMGains, ObserverGains
+from baselines.quadrotor_trajectory.dual_loop import allocate_thrusts, attitude_from_virtual, virtual_from_attitude
+from baselines.quadrotor_trajectory.npbssm import NPBSSM, NPBSSMGains, ObserverGains
 from uavgym import metrics
 from uavgym.control import Controller
 from uavgym.angles import wrap_angle
-from uavgym.envs.quadrotor_6dof import QuadrotorTrajectoryEnv, TrajectoryBatch
-from uavgym.plants import quadrotor_6dof as plant
+from uavgym.envs.quadrotor_trajectory import QuadrotorTrajectoryEnv, QuadrotorTrajectoryBatch
+from uavgym.plants import quadrotor_trajectory as plant
 from uavgym.rewards import TrackingReward
 from uavgym.rollout import rollout
-from uavgym.scenarios.quadrotor_6dof import PAPER_DISTURBANCE, SCENARIOS
+from uavgym.scenarios.quadrotor_trajectory import PAPER_DISTURBANCE, SCENARIOS
 
 ENV_ID = "uavgym/QuadrotorTrajectory-v0"
 RESIDUAL_ID = "uavgym/QuadrotorTrajectory-Residual-v0"
@@ -209,10 +209,10 @@ def test_randomized_draws_differ_by_seed_and_stay_in_range():
 def test_batch_copies_match_the_single_env():
     # copy i of a batch seeded like a single env draws the same episode
     sc = SCENARIOS["randomized"]
-    batch = TrajectoryBatch(sc, 3, TrackingReward())
+    batch = QuadrotorTrajectoryBatch(sc, 3, TrackingReward())
     rngs = [np.random.default_rng(s) for s in (10, 11, 12)]
     batch.reset(rngs, [0, 1, 2])
-    single = TrajectoryBatch(sc, 1, TrackingReward())
+    single = QuadrotorTrajectoryBatch(sc, 1, TrackingReward())
     single.reset([np.random.default_rng(11)], [0])
     np.testing.assert_array_equal(batch.x[1], single.x[0])
     command = np.full((3, 4), 6.0)
