@@ -19,10 +19,10 @@ from uavgym.plants.quadrotor_attitude import AttitudeParams, euler_rate_matrix_i
 
 
 def _act():
-    """:func:`baselines.kernels.backstepping_act`, imported (with numba) on first use."""
+    """:func:`baselines.kernels_quadrotor_attitude.backstepping_act`, imported (with numba) on first use."""
     global _ACT
     if _ACT is None:
-        from baselines.kernels import backstepping_act
+        from baselines.kernels_quadrotor_attitude import backstepping_act
 
         _ACT = backstepping_act
     return _ACT
@@ -97,7 +97,7 @@ class FiniteTimeBackstepping:
     """
 
     law = "expert"
-    """The virtual law and rate feedback (a key of :data:`baselines.kernels.LAWS`): the reading above."""
+    """The virtual law and rate feedback (a key of :data:`baselines.kernels_quadrotor_attitude.LAWS`): the reading above."""
 
     def __init__(self, spec: ControlSpec, num_envs: int = 1, gains: BacksteppingGains | None = None) -> None:
         if not isinstance(spec.model, AttitudeParams):
@@ -114,7 +114,7 @@ class FiniteTimeBackstepping:
         self.kappa2 = np.zeros(shape)
         self._restarts = Restarts(num_envs)
         self.use_kernel = True
-        """Run :func:`baselines.kernels.backstepping_act` compiled (True) or as its Python source (False): the
+        """Run :func:`baselines.kernels_quadrotor_attitude.backstepping_act` compiled (True) or as its Python source (False): the
         same arithmetic (with kernels off, :func:`uavgym.kernels.enabled`, both are the Python source)."""
         self._kernel_cache: tuple | None = None
 
@@ -137,7 +137,7 @@ class FiniteTimeBackstepping:
         cache = self._kernel_cache
         if cache is not None and cache[0] is g and cache[1] is spec and cache[2] is J:
             return cache[3]
-        from baselines import kernels
+        from baselines import kernels_quadrotor_attitude as kernels
 
         params = np.empty(kernels.NUM_PARAMS)
         params[[kernels.D1, kernels.D2, kernels.M1, kernels.M2, kernels.L1, kernels.L2]] = g.d1, g.d2, g.m1, g.m2, g.l1, g.l2
@@ -152,7 +152,7 @@ class FiniteTimeBackstepping:
         return args
 
     def act(self, m: Measurement) -> np.ndarray:
-        """The torque command (N, 3), N m, for the measurement ``m`` (:func:`baselines.kernels.backstepping_act`)."""
+        """The torque command (N, 3), N m, for the measurement ``m`` (:func:`baselines.kernels_quadrotor_attitude.backstepping_act`)."""
         J, params, law, has_limit = self._kernel_args()
         obs, filt = self.observer, self.filter
         shape = obs.estimate.shape

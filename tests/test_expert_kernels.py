@@ -1,9 +1,9 @@
-"""The expert's one source (baselines.kernels.backstepping_act) against a numpy writing of its equations.
+"""The expert's one source (baselines.kernels_quadrotor_attitude.backstepping_act) against a numpy writing of its equations.
 
 :func:`numpy_act` below writes the paper's laws (the class docstring of FiniteTimeBackstepping) in numpy from
 the observer and command filter of baselines.observers and baselines.command_filter: the check that the
 kernel computes those equations. The two agree to 1e-12, not bit for bit (numpy's SIMD ``tan`` and ``power``
-and its fused-multiply-add ``matmul`` against the C library and left-to-right sums; see baselines/kernels.py).
+and its fused-multiply-add ``matmul`` against the C library and left-to-right sums; see baselines/kernels_quadrotor_attitude.py).
 Compared over whole rollouts on every scenario, and on a vector env whose copies are reset by mask, by
 autoreset (``measurement.first``) and at different times.
 """
