@@ -96,5 +96,5 @@ def first_order_step(alpha, command, time_constant, decay):
     """One period of :class:`FirstOrderCommandFilter`: (alpha, alpha_dot, alpha at the next period) with
     alpha_dot = (alpha_d - alpha) / epsilon_alpha and alpha_{k+1} = alpha_d + (alpha_k - alpha_d) decay,
     decay = e^{-dt/epsilon_alpha}. Elementwise (floats or equal-shaped arrays): the filter's one source, run
-    by numpy on batches and compiled per copy by :mod:`baselines.kernels_fixed_wing`."""
+    by numpy on batches and compiled per copy by :mod:`baselines.kernels_fixed_wing_attitude`."""
     return alpha, (command - alpha) / time_constant, command + (alpha - command) * decay

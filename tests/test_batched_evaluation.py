@@ -21,7 +21,7 @@ SCENARIO_MODULES = {
     "uavgym/QuadrotorTrajectory-v0": "uavgym.scenarios.quadrotor_trajectory",
     "uavgym/QuadrotorDelay-v0": "uavgym.scenarios.quadrotor_delay",
     "uavgym/SlungLoad-v0": "uavgym.scenarios.slung_load",
-    "uavgym/FixedWingAttitude-v0": "uavgym.scenarios.fixed_wing",
+    "uavgym/FixedWingAttitude-v0": "uavgym.scenarios.fixed_wing_attitude",
 }
 SEEDS = [5, 6, 7]
 

@@ -195,10 +195,10 @@ def test_zero_measurement_edge_cases_match_numpy():
 
 # ---------------------------------------------------------------- paper 001: ObserverBackstepping
 
-from baselines import kernels_fixed_wing as kfw  # noqa: E402
-from baselines.fixed_wing import ObserverBackstepping, SlowFaultObserverBackstepping, rbf_centres  # noqa: E402
-from uavgym.plants.fixed_wing_model import g1  # noqa: E402
-from uavgym.scenarios.fixed_wing import SCENARIOS as FW_SCENARIOS  # noqa: E402
+from baselines import kernels_fixed_wing_attitude as kfw  # noqa: E402
+from baselines.fixed_wing_attitude import ObserverBackstepping, SlowFaultObserverBackstepping, rbf_centres  # noqa: E402
+from uavgym.plants.fixed_wing_attitude_model import g1  # noqa: E402
+from uavgym.scenarios.fixed_wing_attitude import SCENARIOS as FW_SCENARIOS  # noqa: E402
 
 FW_ID = "uavgym/FixedWingAttitude-v0"
 FW_ROWS = {"chi1": kfw.CHI1, "chi2": kfw.CHI2, "s": kfw.FAULT, "eta1": kfw.ETA1, "eta2": kfw.ETA2, "d1": kfw.D1,
@@ -332,7 +332,7 @@ def assert_same_fw_state(compiled, reference, what):
 
 @pytest.mark.parametrize("variant", sorted(FW_VARIANTS))
 @pytest.mark.parametrize("scenario", sorted(FW_SCENARIOS))
-def test_fixed_wing_each_act_matches_numpy_along_an_episode(variant, scenario):
+def test_fixed_wing_attitude_each_act_matches_numpy_along_an_episode(variant, scenario):
     """Every act of a whole episode of the numpy expert on every scenario: the compiled expert, started from the
     numpy expert's state before each act, gives its input and its new state to 1e-12."""
     kwargs = FW_VARIANTS[variant]
@@ -354,7 +354,7 @@ def test_fixed_wing_each_act_matches_numpy_along_an_episode(variant, scenario):
 
 @pytest.mark.parametrize("variant", sorted(FW_VARIANTS))
 @pytest.mark.parametrize("scenario", sorted(FW_SCENARIOS))
-def test_fixed_wing_rollout_matches_numpy(variant, scenario):
+def test_fixed_wing_attitude_rollout_matches_numpy(variant, scenario):
     """Full closed-loop rollouts on every scenario: the compiled expert flies the numpy expert's trajectory with
     its estimates (the records ``uavgym reproduce 001`` reads). Relative to 1e-7, not 1e-12: with kappa = 1 in
     severe turbulence the auxiliary system integrates a 300 N m command against the saturated moment and
@@ -371,7 +371,7 @@ def test_fixed_wing_rollout_matches_numpy(variant, scenario):
             np.testing.assert_allclose(compiled[key], value, rtol=1e-7, atol=TOL, err_msg=f"{variant} on {scenario}: {key}")
 
 
-def test_fixed_wing_python_source_of_the_kernel_is_what_runs_without_numba():
+def test_fixed_wing_attitude_python_source_of_the_kernel_is_what_runs_without_numba():
     """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
     out = []
     for use_kernel in (True, False):
@@ -386,7 +386,7 @@ def test_fixed_wing_python_source_of_the_kernel_is_what_runs_without_numba():
 
 @pytest.mark.parametrize("variant", sorted(FW_VARIANTS))
 @pytest.mark.parametrize("scenario", ["paper", "randomized"])
-def test_fixed_wing_batch_with_resets_matches_numpy(variant, scenario):
+def test_fixed_wing_attitude_batch_with_resets_matches_numpy(variant, scenario):
     """Autoresets, masked resets and a reset of all (:func:`fly_with_resets`): inputs and every internal
     state agree at every step."""
     def check(compiled, reference, u, u_ref, k):
@@ -400,7 +400,7 @@ def test_fixed_wing_batch_with_resets_matches_numpy(variant, scenario):
     assert fly_with_resets(FW_ID, scenario, make_pair, check) > 5
 
 
-def test_fixed_wing_clipped_and_non_finite_readings_match_numpy():
+def test_fixed_wing_attitude_clipped_and_non_finite_readings_match_numpy():
     """Readings at the output limit (the one-sided innovation and the closed fault gate), exact zeros and a
     NaN reading, over 30 acts."""
     spec = gym.make(FW_ID).unwrapped.control_spec

@@ -12,10 +12,10 @@ import uavgym  # noqa: F401
 from uavgym import kernels
 from uavgym.rewards import TrackingReward
 from uavgym.scenarios.quadrotor_trajectory import SCENARIOS as TRAJECTORY_SCENARIOS
-from uavgym.scenarios import fixed_wing as fixed_wing_scenarios
+from uavgym.scenarios import fixed_wing_attitude as fixed_wing_attitude_scenarios
 from uavgym.scenarios.quadrotor_delay import SCENARIOS as DELAY_SCENARIOS
 
-FIXED_WING_NOISY = dataclasses.replace(fixed_wing_scenarios.SCENARIOS["randomized"], name="noisy",
+FIXED_WING_NOISY = dataclasses.replace(fixed_wing_attitude_scenarios.SCENARIOS["randomized"], name="noisy",
                                        measurement_noise=(1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2))
 """The fixed-wing batch keeps the observation it builds in its step from the noisy measurement too."""
 

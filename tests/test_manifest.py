@@ -5,6 +5,8 @@ vector env and a residual env that meet the env contract."""
 from __future__ import annotations
 
 import importlib
+import re
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -53,6 +55,23 @@ def test_the_registry_the_controller_table_and_the_papers_are_the_manifests():
         assert plant(p.residual_id) is p and plant(p.env_id) is p
     with pytest.raises(KeyError, match="no uavgym plant has the id"):
         plant("uavgym/Nope-v0")
+
+
+@pytest.mark.parametrize("p", PLANTS, ids=lambda p: p.name)
+def test_one_name_per_plant(p):
+    """A plant's name is its id's in snake case (QuadrotorTrajectory-v0: quadrotor_trajectory) and names its
+    module in every folder, its expert kernel and its test file; its classes and its page are named after the id."""
+    stem = p.env_id.split("/")[1].removesuffix("-v0")
+    assert p.name == re.sub(r"(?<!^)(?=[A-Z])", "_", stem).lower()
+    env = resolve(p.env)
+    assert (env.__module__, env.__name__) == (f"uavgym.envs.{p.name}", f"{stem}Env")
+    assert type(gym.make(p.env_id).unwrapped.batch).__name__ == f"{stem}Batch"
+    for module in (f"uavgym.plants.{p.name}", f"uavgym.kernels.{p.name}", f"baselines.kernels_{p.name}", p.scenarios):
+        importlib.import_module(module)
+    assert all(target.startswith(f"baselines.{p.name}") for target in p.experts.values())
+    root = Path(__file__).resolve().parents[1]
+    assert (root / "tests" / f"test_{p.name}.py").is_file()
+    assert (root / "docs" / "envs" / f"{stem}.md").is_file()
 
 
 @pytest.mark.parametrize("fields, message", [

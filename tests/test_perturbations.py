@@ -19,7 +19,7 @@ from uavgym import perturbations as pert
 from uavgym.control import resolve
 from uavgym.effects.disturbances import FilteredWhiteNoiseState
 from uavgym.evaluation import evaluate
-from uavgym.plants.fixed_wing import FixedWingParams
+from uavgym.plants.fixed_wing_attitude import FixedWingParams
 from uavgym.plants.slung_load import SlungLoadParams
 from uavgym.rollout import rollout
 
@@ -30,7 +30,7 @@ MODULES = {
     "uavgym/QuadrotorTrajectory-v0": "uavgym.scenarios.quadrotor_trajectory",
     "uavgym/QuadrotorDelay-v0": "uavgym.scenarios.quadrotor_delay",
     "uavgym/SlungLoad-v0": "uavgym.scenarios.slung_load",
-    "uavgym/FixedWingAttitude-v0": "uavgym.scenarios.fixed_wing",
+    "uavgym/FixedWingAttitude-v0": "uavgym.scenarios.fixed_wing_attitude",
 }
 IDS = list(MODULES)
 PAPER = {i: "paper-hover" if "Delay" in i else "paper" for i in IDS}
@@ -216,7 +216,7 @@ def test_fast_disturbance_is_the_disturbance_2_5x_faster_and_1_5x_larger(env_id,
         assert np.max(np.abs(d(fast, t) - d(nominal, t))) > 0.05
 
 
-def test_fast_disturbance_speeds_up_the_fixed_wing_gust_and_turbulence():
+def test_fast_disturbance_speeds_up_the_fixed_wing_attitude_gust_and_turbulence():
     env_id = IDS[4]
     base = scenario(env_id, "paper")
     nominal = batch_after_reset(env_id, base, 1)

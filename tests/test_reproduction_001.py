@@ -9,7 +9,7 @@ import pytest
 
 from baselines.reproduction import PAPERS
 from baselines.reproduction import paper001 as rep
-from uavgym.scenarios.fixed_wing import get_scenario
+from uavgym.scenarios.fixed_wing_attitude import get_scenario
 
 
 def test_paper_001_is_dispatched():

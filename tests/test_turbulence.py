@@ -109,7 +109,7 @@ def test_one_minus_cosine_gust():
 def test_the_kernels_period_of_the_filters_is_advance_bit_for_bit():
     """The states a compiled period writes (compiled_period) are what advance() computes, and the kernel's gust
     of them is value()."""
-    from uavgym.kernels import fixed_wing as kernel
+    from uavgym.kernels import fixed_wing_attitude as kernel
 
     spec = DrydenTurbulence("severe", altitude=300.0, airspeed=90.0, sigma_scale=(0.5, 1.5))
     numpy_, compiled = DrydenTurbulenceState(spec, 4, 0.01), DrydenTurbulenceState(spec, 4, 0.01)

@@ -468,7 +468,7 @@ def test_trajectory_vector_env_matches_sync_vector_env(env_id, mode):
 SHORT_RANDOMIZED = {
     "uavgym/QuadrotorDelay-v0": "uavgym.scenarios.quadrotor_delay",
     "uavgym/SlungLoad-v0": "uavgym.scenarios.slung_load",
-    "uavgym/FixedWingAttitude-v0": "uavgym.scenarios.fixed_wing",
+    "uavgym/FixedWingAttitude-v0": "uavgym.scenarios.fixed_wing_attitude",
 }
 """Plain env id -> its scenarios module; the test runs its `randomized` scenario cut to 0.2 s, so that the
 45 steps cross at least two autoresets."""

@@ -232,7 +232,7 @@ def _quadrotor(size: float) -> list[tuple[np.ndarray, bool]]:
     return parts
 
 
-def _fixed_wing(size: float) -> list[tuple[np.ndarray, bool]]:
+def _fixed_wing_attitude(size: float) -> list[tuple[np.ndarray, bool]]:
     """Body-frame polylines of a fixed-wing aircraft (half span ``size``): (points, is_front)."""
     s = size
     return [
@@ -245,7 +245,7 @@ def _fixed_wing(size: float) -> list[tuple[np.ndarray, bool]]:
     ]
 
 
-BODIES = {"quadrotor": _quadrotor, "fixed-wing": _fixed_wing}
+BODIES = {"quadrotor": _quadrotor, "fixed-wing": _fixed_wing_attitude}
 
 
 def _draw_body(canvas: Canvas, camera: _Camera, body: str, rotation: np.ndarray, at: np.ndarray, size: float,

@@ -2,7 +2,7 @@
 
 Paper: Yuan, Wu, Shao, Chen, "Anti-saturation control of fixed-wing UAVs under disturbances and sensor
 faults", Acta Aeronautica et Astronautica Sinica, 2025. The paper reports figures only; its claims are
-checked here with our numbers. Controllers (:mod:`baselines.fixed_wing`): ``paper`` = the observer-based
+checked here with our numbers. Controllers (:mod:`baselines.fixed_wing_attitude`): ``paper`` = the observer-based
 anti-saturation backstepping (the expert), ``backstepping`` = traditional backstepping (the paper's
 comparison), ``pid`` = a cascaded PI autopilot (ours).
 
@@ -35,7 +35,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from baselines.fixed_wing import (
+from baselines.fixed_wing_attitude import (
     CascadedPID, ObserverBackstepping, SlowFaultObserverBackstepping, TraditionalBackstepping,
 )
 from baselines.reproduction.report import (
@@ -43,8 +43,8 @@ from baselines.reproduction.report import (
 )
 from baselines.reproduction.runner import Group, Plan, Trajectory, episode_metrics, group
 from uavgym import metrics
-from uavgym.plants.fixed_wing import FixedWingParams, inverse_inertia, isa_density
-from uavgym.scenarios.fixed_wing import FixedWingScenario, get_scenario
+from uavgym.plants.fixed_wing_attitude import FixedWingParams, inverse_inertia, isa_density
+from uavgym.scenarios.fixed_wing_attitude import FixedWingScenario, get_scenario
 
 PAPER = "001"
 TITLE = "Anti-saturation control of fixed-wing UAVs under disturbances and sensor faults"

@@ -251,7 +251,7 @@ class DrydenTurbulenceState:
         return self.noise[self.rows, self.index]
 
     def compiled_period(self) -> tuple[np.ndarray, np.ndarray]:
-        """For a compiled period that moves the filters itself (:func:`uavgym.kernels.fixed_wing.dryden_period`,
+        """For a compiled period that moves the filters itself (:func:`uavgym.kernels.fixed_wing_attitude.dryden_period`,
         the arithmetic of :meth:`advance`): this period's unit noise (N, 3, 2) and a new array (N, 3, 2) for the
         filter states after the period, which the next :meth:`advance` takes instead of computing them."""
         self._moved = np.empty_like(self.state)

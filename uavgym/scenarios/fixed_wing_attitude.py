@@ -9,7 +9,7 @@ What is the paper's and what is ours:
   **our reading**: degrees); output saturation u_bar_1 = [8, 12, 18] deg (**ours**: the paper gives no
   value; chosen above the references' final values plus the fault, so that the saturation engages during
   the gust and the transients, not in steady state), input saturation u_bar_2 = 500 N m per axis
-  (**ours**, :class:`~uavgym.plants.fixed_wing.FixedWingParams`). Control period 10 ms, RK4 at 10 ms,
+  (**ours**, :class:`~uavgym.plants.fixed_wing_attitude.FixedWingParams`). Control period 10 ms, RK4 at 10 ms,
   20 s (**ours**: the paper gives neither).
 - ``paper-no-fault``: ``paper`` without the sensor faults.
 - ``turbulence-light`` / ``-moderate`` / ``-severe`` (**ours**): ``paper`` with the 1-cosine gust replaced by
@@ -39,8 +39,8 @@ from uavgym import perturbations as pert
 from uavgym.effects.disturbances import SinusoidalDisturbance, StepDisturbance
 from uavgym.effects.faults import ErfSensorFault
 from uavgym.effects.turbulence import DiscreteGust, DrydenTurbulence
-from uavgym.plants.fixed_wing import FixedWingParams
-from uavgym.plants.fixed_wing_model import FixedWingModel
+from uavgym.plants.fixed_wing_attitude import FixedWingParams
+from uavgym.plants.fixed_wing_attitude_model import FixedWingModel
 from uavgym.references import ErfReference
 from uavgym.scenarios import check_measurement_noise, lookup
 from uavgym.validation import require_nonnegative, require_positive

@@ -1,7 +1,7 @@
 """The controllers' nominal attitude model of paper 001: chi1_dot = f1 + g1 chi2, chi2_dot = f2 + g2 tau.
 
-Separate from the 6-DOF plant (:mod:`uavgym.plants.fixed_wing`), which integrates body axes and only
-*computes* chi1 = [alpha, beta, mu]; ``tests/test_fixed_wing.py`` checks these closed forms against the
+Separate from the 6-DOF plant (:mod:`uavgym.plants.fixed_wing_attitude`), which integrates body axes and only
+*computes* chi1 = [alpha, beta, mu]; ``tests/test_fixed_wing_attitude.py`` checks these closed forms against the
 plant's rates on random states.
 
 Wind-axis force equations (flat Earth, thrust along body x; Stevens, Lewis & Johnson, 3rd ed., Sec. 2.4 and
@@ -25,7 +25,7 @@ and with the Stevens-Lewis constants c1..c9 of J (:func:`inertia_constants`)
     f2 = [(c1 r + c2 p) q + c3 L_a + c4 N_a,  c5 p r - c6 (p^2 - r^2) + c7 M_a,  (c8 p - c2 r) q + c4 L_a + c9 N_a]
     g2 = [[c3, 0, c4], [0, c7, 0], [c4, 0, c9]]  (= J^-1),
 
-L_a, M_a, N_a the aerodynamic moments without the control (:mod:`uavgym.plants.fixed_wing`). The
+L_a, M_a, N_a the aerodynamic moments without the control (:mod:`uavgym.plants.fixed_wing_attitude`). The
 controllers evaluate f1 and f2 at the nominal airspeed, density, thrust and gamma = 0 (they measure none
 of them); what that leaves out is part of the lumped disturbances d1, d2 the observers estimate.
 """
@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavgym.plants.fixed_wing import GRAVITY, FixedWingParams, aero_constants, isa_density, trim
+from uavgym.plants.fixed_wing_attitude import GRAVITY, FixedWingParams, aero_constants, isa_density, trim
 
 
 def inertia_constants(params: FixedWingParams) -> np.ndarray:
@@ -50,8 +50,8 @@ def inertia_constants(params: FixedWingParams) -> np.ndarray:
 
 
 # g1_terms, f1_terms, aero_moment_terms and f2_terms are elementwise (floats or equal-shaped arrays): numpy
-# runs them on batches here, and :mod:`uavgym.kernels.fixed_wing` compiles the same functions for one copy
-# (the lumped disturbances of the env's truth), as :mod:`uavgym.plants.fixed_wing` does for the plant.
+# runs them on batches here, and :mod:`uavgym.kernels.fixed_wing_attitude` compiles the same functions for one copy
+# (the lumped disturbances of the env's truth), as :mod:`uavgym.plants.fixed_wing_attitude` does for the plant.
 
 
 def g1_terms(alpha, beta):
@@ -69,7 +69,7 @@ def g1(chi1: np.ndarray) -> np.ndarray:
 
 
 def f1_terms(alpha, beta, mu, airspeed, density, thrust, gamma, P):
-    """f1 (3 values, rad/s) (module docstring) with ``P`` = :func:`uavgym.plants.fixed_wing.aero_constants`.
+    """f1 (3 values, rad/s) (module docstring) with ``P`` = :func:`uavgym.plants.fixed_wing_attitude.aero_constants`.
     Elementwise."""
     a, b = alpha, beta
     ca, sa, cb, sb, tb = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.tan(b)

@@ -9,13 +9,13 @@ import pytest
 
 import uavgym  # noqa: F401
 from baselines import controller_names, make_controller
-from baselines.fixed_wing import CascadedPID, ObserverBackstepping, TraditionalBackstepping
+from baselines.fixed_wing_attitude import CascadedPID, ObserverBackstepping, TraditionalBackstepping
 from uavgym.control import Controller
 from uavgym.effects.faults import ErfSensorFault
-from uavgym.plants import fixed_wing as fw
-from uavgym.plants import fixed_wing_model as fm
+from uavgym.plants import fixed_wing_attitude as fw
+from uavgym.plants import fixed_wing_attitude_model as fm
 from uavgym.references import ErfReference
-from uavgym.scenarios.fixed_wing import SCENARIOS
+from uavgym.scenarios.fixed_wing_attitude import SCENARIOS
 
 ENV_ID = "uavgym/FixedWingAttitude-v0"
 RESIDUAL_ID = "uavgym/FixedWingAttitude-Residual-v0"
@@ -263,22 +263,22 @@ def test_residual_env_with_zero_action_is_the_expert():
 def test_the_batch_is_a_plant_batch_with_its_effects_in_draw_order_and_the_generic_vector_env():
     from uavgym.effects.protocol import Effect
     from uavgym.envs.batch import PlantBatch
-    from uavgym.envs.fixed_wing import DEFAULT_REWARD, FixedWingBatch
+    from uavgym.envs.fixed_wing_attitude import DEFAULT_REWARD, FixedWingAttitudeBatch
     from uavgym.perturbations import perturb
     from uavgym.vector.base import PlantVectorEnv
 
     sc = perturb(perturb(SCENARIOS["randomized"], "step-disturbance"), "sensor-noise")
-    batch = FixedWingBatch(sc, 3)
+    batch = FixedWingAttitudeBatch(sc, 3)
     assert isinstance(batch, PlantBatch) and batch.reward_weights is DEFAULT_REWARD and batch.noise is None
     assert batch.effects == (batch.gust, batch.turbulence, batch.disturbance, batch.fault, batch.sensor_noise)
     assert all(isinstance(e, Effect) for e in batch.effects) and len(batch.disturbance.parts) == 3  # 2 sines, step
     assert batch.params == sc.simulated_params() and batch.spec.model == sc.model()
     with pytest.raises(TypeError, match="FixedWingScenario"):
-        FixedWingBatch(SCENARIOS["paper"].plant, 1)
+        FixedWingAttitudeBatch(SCENARIOS["paper"].plant, 1)
     with pytest.raises(TypeError, match="FixedWingParams"):
         dataclasses.replace(SCENARIOS["paper"], plant=None)
     envs = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point")
-    assert isinstance(envs.unwrapped, PlantVectorEnv) and type(envs.unwrapped.batch) is FixedWingBatch
+    assert isinstance(envs.unwrapped, PlantVectorEnv) and type(envs.unwrapped.batch) is FixedWingAttitudeBatch
 
 
 def test_kept_rows_after_a_partial_reset_are_the_rows_observed_anew():
@@ -315,7 +315,7 @@ def test_kernel_rk4_matches_the_integrator_over_the_numpy_derivatives():
     from uavgym.effects.disturbances import SinusoidalDisturbanceState, StepDisturbance, StepDisturbanceState
     from uavgym.effects.turbulence import DiscreteGustState
     from uavgym.integrators import integrate_zoh
-    from uavgym.kernels import fixed_wing as kernel
+    from uavgym.kernels import fixed_wing_attitude as kernel
 
     p = fw.FixedWingParams()
     rng = np.random.default_rng(1)
@@ -354,7 +354,7 @@ _PYTHON_RUN = """
 import pickle, sys
 import numpy as np
 sys.path.insert(0, {root!r})
-from tests.test_fixed_wing import run_for_comparison
+from tests.test_fixed_wing_attitude import run_for_comparison
 from uavgym import kernels
 assert not kernels.enabled()
 pickle.dump(run_for_comparison(), open({out!r}, "wb"))

@@ -1,12 +1,12 @@
-"""Paper 001's expert's ``act``, written once: :meth:`baselines.fixed_wing.ObserverBackstepping.act` runs
+"""Paper 001's expert's ``act``, written once: :meth:`baselines.fixed_wing_attitude.ObserverBackstepping.act` runs
 :func:`observer_backstepping_act`, compiled with numba or, with kernels off (:func:`uavgym.kernels.enabled`) or
 ``use_kernel = False``, as this Python source (:func:`uavgym.kernels.python_of`).
 
 One copy at a time, in one loop: the propagation of every observer and of the auxiliary system over the last
 period, the restart of the copies that start now, the estimates at the new measurement, the virtual law, the
 first-order command filter (:func:`baselines.command_filter.first_order_step`, the filter's one source) and the
-control law (the equations: the class docstring of :class:`~baselines.fixed_wing.ObserverBackstepping`). The
-nominal model is not written here: the elementwise ``*_terms`` functions of :mod:`uavgym.plants.fixed_wing_model`
+control law (the equations: the class docstring of :class:`~baselines.fixed_wing_attitude.ObserverBackstepping`). The
+nominal model is not written here: the elementwise ``*_terms`` functions of :mod:`uavgym.plants.fixed_wing_attitude_model`
 are compiled for one copy as they stand. ``tests/test_expert_kernels.py`` checks the kernel over whole rollouts
 against a numpy writing of the same equations (to 1e-12: numpy's SIMD ``exp``, ``tanh`` and trigonometric
 functions against the C library's, ``np.linalg.solve``'s pivoted LU against the closed form below, and
@@ -22,7 +22,7 @@ import numpy as np
 from baselines.command_filter import first_order_step
 from uavgym.kernels import njit
 from uavgym.kernels.scalar import sign
-from uavgym.plants import fixed_wing_model as model
+from uavgym.plants import fixed_wing_attitude_model as model
 
 _g1_terms = njit(model.g1_terms)
 _f1_terms = njit(model.f1_terms)
@@ -57,7 +57,7 @@ def innovation(y1, s_hat, chi1_hat, gate):
 
 @njit
 def g1_matrix(alpha, beta):
-    """g1(chi1) as a tuple of its 9 entries, row by row (:func:`uavgym.plants.fixed_wing_model.g1_terms`)."""
+    """g1(chi1) as a tuple of its 9 entries, row by row (:func:`uavgym.plants.fixed_wing_attitude_model.g1_terms`)."""
     g00, g02, g10, g12, g20, g22 = _g1_terms(alpha, beta)
     return g00, 1.0, g02, g10, 0.0, g12, g20, 0.0, g22
 
@@ -192,8 +192,8 @@ def observer_backstepping_act(
     :param first: copies whose episode starts now (N,) bool
     :param fresh: copies reset since the last call (N,) bool; cleared here
     :param params: gains, operating point and control period, laid out as the ``RHO ... DECAY`` indices
-    :param P, C: :func:`uavgym.plants.fixed_wing.aero_constants` and
-        :func:`uavgym.plants.fixed_wing_model.inertia_constants` of the nominal airframe
+    :param P, C: :func:`uavgym.plants.fixed_wing_attitude.aero_constants` and
+        :func:`uavgym.plants.fixed_wing_attitude_model.inertia_constants` of the nominal airframe
     :param g2, g2_inv: g2 and its inverse (3, 3)
     :param out_limit: u_bar_1 (3,), read only with ``has_limit``
     :param centres: the RBF centres (K, 2)

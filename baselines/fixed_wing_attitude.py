@@ -6,7 +6,7 @@ faults", Acta Aeronautica et Astronautica Sinica, 2025 (what we use
 of it and its status: docs/MODELS.md, paper 001). Every controller sees only the
 :class:`uavgym.control.Measurement` (y = [sat1(chi1 + s), p, q, r], the reference chi1d with two derivatives,
 the moment applied over the last period) and the env's nominal
-:class:`~uavgym.plants.fixed_wing_model.FixedWingModel` (f1, g1, f2, g2 at the trim point). Batch-first:
+:class:`~uavgym.plants.fixed_wing_attitude_model.FixedWingModel` (f1, g1, f2, g2 at the trim point). Batch-first:
 arrays are (N, 3), one column per channel (alpha, beta, mu / p, q, r).
 
 - :class:`ObserverBackstepping`: the expert (state observer with RBFNNs, fault observer, two disturbance
@@ -25,7 +25,7 @@ from baselines.command_filter import FirstOrderCommandFilter
 from uavgym.control import ControlSpec, Measurement, Restarts
 from uavgym.effects.saturation import saturate
 from uavgym.kernels import python_of
-from uavgym.plants.fixed_wing_model import FixedWingModel, g1
+from uavgym.plants.fixed_wing_attitude_model import FixedWingModel, g1
 
 
 def _mv(A: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -103,7 +103,7 @@ class ObserverBackstepping(_Base):
     gamma_d = 1, sigma_d = 0.1, RBF sigma = 0.01. Everything is discretised by forward Euler at the control
     period (the command filter exactly, :class:`~baselines.command_filter.FirstOrderCommandFilter`), the
     observers propagated with the input actually applied (``Measurement.last_input``). The arithmetic is
-    written once, in :func:`baselines.kernels_fixed_wing.observer_backstepping_act` (compiled, or its Python
+    written once, in :func:`baselines.kernels_fixed_wing_attitude.observer_backstepping_act` (compiled, or its Python
     source with ``use_kernel = False`` or kernels off).
 
     :param spec: the env's control spec (``model`` a :class:`FixedWingModel`)
@@ -120,9 +120,9 @@ class ObserverBackstepping(_Base):
     DELTA_GAIN, DELTA_LEAK, RBF_LEAK, RBF_WIDTH = 1.0, 0.1, 0.01, 1.0
 
     def __init__(self, spec: ControlSpec, num_envs: int = 1, fault_gain: float = KAPPA, auxiliary: bool = True) -> None:
-        from baselines import kernels_fixed_wing as k
-        from uavgym.plants.fixed_wing import aero_constants
-        from uavgym.plants.fixed_wing_model import inertia_constants
+        from baselines import kernels_fixed_wing_attitude as k
+        from uavgym.plants.fixed_wing_attitude import aero_constants
+        from uavgym.plants.fixed_wing_attitude_model import inertia_constants
 
         super().__init__(spec, num_envs)
         self.auxiliary = bool(auxiliary)
@@ -133,7 +133,7 @@ class ObserverBackstepping(_Base):
         self.out_limit = np.full(3, np.nan) if lim is None else np.asarray(lim, dtype=float)
         self.centres = rbf_centres()
         self.state = np.zeros((num_envs, k.NUM_STATE, 3))
-        """Per copy, the rows :data:`baselines.kernels_fixed_wing.CHI1` ... ``GATE``: observers, auxiliary
+        """Per copy, the rows :data:`baselines.kernels_fixed_wing_attitude.CHI1` ... ``GATE``: observers, auxiliary
         system, robust gain, last command, RBF outputs, command filter and the last measurement."""
         self._chi1, self._fault, self._d1, self._d2, self._nn1, self._nn2 = (
             self.state[:, row] for row in (k.CHI1, k.FAULT, k.D1, k.D2, k.NN1, k.NN2))
@@ -175,8 +175,8 @@ class ObserverBackstepping(_Base):
 
     def act(self, m: Measurement) -> np.ndarray:
         """The moment command (N, 3), N m, for the measurement ``m``
-        (:func:`baselines.kernels_fixed_wing.observer_backstepping_act`)."""
-        from baselines.kernels_fixed_wing import observer_backstepping_act
+        (:func:`baselines.kernels_fixed_wing_attitude.observer_backstepping_act`)."""
+        from baselines.kernels_fixed_wing_attitude import observer_backstepping_act
 
         n = self.num_envs
         m.check_shapes(f"{type(self).__name__} (fixed-wing plant)", n, 6, 3, 3)
@@ -251,7 +251,7 @@ class CascadedPID(_Base):
 
     def __init__(self, spec: ControlSpec, num_envs: int = 1) -> None:
         super().__init__(spec, num_envs)
-        from uavgym.plants.fixed_wing import trim
+        from uavgym.plants.fixed_wing_attitude import trim
 
         self.J = self.model.params.J
         self.trim_moment = trim(self.model.params).moment

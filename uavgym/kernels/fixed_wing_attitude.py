@@ -1,22 +1,22 @@
 """Kernel of the fixed-wing env: its whole control period, one copy at a time, compiled with numba.
 
-The physics is not written here. The elementwise functions of :mod:`uavgym.plants.fixed_wing`
-(:func:`~uavgym.plants.fixed_wing.relative_wind`, :func:`~uavgym.plants.fixed_wing.wind_axis_angles`,
-:func:`~uavgym.plants.fixed_wing.throttle`, :func:`~uavgym.plants.fixed_wing.rates`,
-:func:`~uavgym.plants.fixed_wing.isa_density`) and of :mod:`uavgym.plants.fixed_wing_model` (the nominal
+The physics is not written here. The elementwise functions of :mod:`uavgym.plants.fixed_wing_attitude`
+(:func:`~uavgym.plants.fixed_wing_attitude.relative_wind`, :func:`~uavgym.plants.fixed_wing_attitude.wind_axis_angles`,
+:func:`~uavgym.plants.fixed_wing_attitude.throttle`, :func:`~uavgym.plants.fixed_wing_attitude.rates`,
+:func:`~uavgym.plants.fixed_wing_attitude.isa_density`) and of :mod:`uavgym.plants.fixed_wing_attitude_model` (the nominal
 model's ``*_terms``) are compiled for one copy as they stand; numpy runs the same functions on batches. What
 this module adds, per copy: the effects at a time (the 1-cosine gust, d2's sinusoids and step, the erf sensor
 fault, one period of the Dryden filters), the RK4 over one control period (the arithmetic of
 :func:`uavgym.integrators.integrate_zoh`, with the 1-cosine gust and d2 at each stage's time and the Dryden gust
-held), the truth (with chi1_dot by the chain rule, :func:`~uavgym.plants.fixed_wing.wind_angle_rates`) and the
-measurement, the termination code and the observation (:class:`uavgym.envs.fixed_wing.FixedWingBatch` says what
+held), the truth (with chi1_dot by the chain rule, :func:`~uavgym.plants.fixed_wing_attitude.wind_angle_rates`) and the
+measurement, the termination code and the observation (:class:`uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch` says what
 each is).
 
 Every function is made by :func:`uavgym.kernels.njit`: compiled with kernels on, the very same functions run
 as Python with kernels off (``UAVGYM_NUMBA=0`` or no numba), so there is one path and one source. The
 saturation is :func:`uavgym.kernels.scalar.clip`.
-``tests/test_fixed_wing.py`` compares the compiled run with the Python run, and :func:`integrate` with
-:func:`uavgym.integrators.integrate_zoh` over :func:`uavgym.plants.fixed_wing.derivatives`.
+``tests/test_fixed_wing_attitude.py`` compares the compiled run with the Python run, and :func:`integrate` with
+:func:`uavgym.integrators.integrate_zoh` over :func:`uavgym.plants.fixed_wing_attitude.derivatives`.
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ import numpy as np
 
 from uavgym.kernels import njit
 from uavgym.kernels.scalar import clip
-from uavgym.plants import fixed_wing as plant
-from uavgym.plants import fixed_wing_model as model
+from uavgym.plants import fixed_wing_attitude as plant
+from uavgym.plants import fixed_wing_attitude_model as model
 
 
 _inline = njit(inline=True)
@@ -56,9 +56,9 @@ TRUTH_SIZE = 37
 
 @_inline
 def derivatives(x, row, moment, m_row, E, P, K, Ji, out, out_row):
-    """:func:`uavgym.plants.fixed_wing.derivatives` (autothrottle thrust) of the state ``x[row]`` (12,) with the
+    """:func:`uavgym.plants.fixed_wing_attitude.derivatives` (autothrottle thrust) of the state ``x[row]`` (12,) with the
     moment ``moment[m_row]`` (3,), the gust ``E[0]`` and d2 ``E[1]`` into ``out[out_row]``; ``P`` / ``K`` the
-    airframe's :func:`~uavgym.plants.fixed_wing.aero_constants` / :func:`~uavgym.plants.fixed_wing.throttle_constants`,
+    airframe's :func:`~uavgym.plants.fixed_wing_attitude.aero_constants` / :func:`~uavgym.plants.fixed_wing_attitude.throttle_constants`,
     ``Ji`` = J^-1."""
     va, alpha, beta, ca, sa, cb, sb = _relative_wind(x[row, 3], x[row, 4], x[row, 5], E[0, 0], E[0, 1], E[0, 2])
     r = _rates(x[row, 3], x[row, 4], x[row, 5], x[row, 6], x[row, 7], x[row, 8], x[row, 9], x[row, 10], x[row, 11],
@@ -165,20 +165,20 @@ def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time
             out):
     """Truth and measurement of copy ``i`` at time ``t`` (s), state ``x[i]``, input ``u[i]`` held, reference
     chi1d = ``reference[i, 0]`` (its
-    :meth:`~uavgym.envs.fixed_wing.FixedWingBatch.truth` and
-    :meth:`~uavgym.envs.fixed_wing.FixedWingBatch.measurement`).
+    :meth:`~uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.truth` and
+    :meth:`~uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.measurement`).
 
     ``wind`` (3,) the Dryden gust held now; ``fault[i]`` (3,) the erf fault's amplitudes,
     s_k = A_k erf(k_k max(t - t0, 0)) (:class:`uavgym.effects.faults.ErfSensorFault`); ``noise[i]`` (6,) the
     measurement noise now; ``P0``, ``C0`` and ``nominal`` = (V_0, rho_0, T_0): the controllers' model
-    (:class:`~uavgym.plants.fixed_wing_model.FixedWingModel`); ``W`` scratch (row 0: x_dot). Writes ``out[i]``
+    (:class:`~uavgym.plants.fixed_wing_attitude_model.FixedWingModel`); ``W`` scratch (row 0: x_dot). Writes ``out[i]``
     (:data:`TRUTH_SIZE`,): chi1 (3), airspeed, gust (3), d2 injected (3), fault s (3), measured attitude
     sat1(chi1 + s) (3), d1 (3), lumped d2 (3), y = [sat1(chi1 + n1 + s), chi2 + n2] (6), 1.0 where
     chi1 + s is at its output limit (3), else 0.0, the tracking error chi1 - chi1d (3) and chi1d (3).
 
     The lumped disturbances: d1 = chi1_dot - f1_0(chi1) - g1(chi1) chi2 and
     d2 = chi2_dot - f2_0(chi1, chi2) - g2 u, chi1_dot along x_dot by the chain rule
-    (:func:`uavgym.plants.fixed_wing.wind_angle_rates`; the rate of the gust, :func:`gust_rate`).
+    (:func:`uavgym.plants.fixed_wing_attitude.wind_angle_rates`; the rate of the gust, :func:`gust_rate`).
     """
     gust_at(t, i, wind, gust, duration, E)
     d2_at(t, i, sines, steps, step_time, has_step, E)
@@ -265,7 +265,7 @@ def step(x, command, t0, t1, gust, sines, steps, dryden_state, dryden_noise, dry
          x_out, applied, saturated, code, dryden_out, truth, obs, limit, duration, step_time, has_step, has_turbulence,
          fault_rate, fault_start, has_fault, output_limit, has_output_limit, has_noise, P, K, Ji, P0, C0, nominal,
          input_low, input_high, obs_scale, fine_scale, envelope, dryden_filter, period, substeps):
-    """One control period of every copy, as :meth:`uavgym.envs.fixed_wing.FixedWingBatch.period` describes it.
+    """One control period of every copy, as :meth:`uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.period` describes it.
 
     Per copy: the command (N, 3) saturated at ``limit`` (3,) and held; :func:`integrate` from the times
     ``t0`` (N,) with the Dryden gust of the filter states ``dryden_state`` (N, 3, 2) held (:func:`dryden_gust`,

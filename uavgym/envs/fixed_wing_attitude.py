@@ -16,12 +16,12 @@ from uavgym.effects.noise import MeasurementNoiseState
 from uavgym.effects.turbulence import DiscreteGustState, DrydenTurbulenceState
 from uavgym.envs.base import BatchEnv
 from uavgym.envs.batch import Period, PlantBatch
-from uavgym.plants import fixed_wing as plant
-from uavgym.plants.fixed_wing import FixedWingParams
-from uavgym.plants.fixed_wing_model import inertia_constants
+from uavgym.plants import fixed_wing_attitude as plant
+from uavgym.plants.fixed_wing_attitude import FixedWingParams
+from uavgym.plants.fixed_wing_attitude_model import inertia_constants
 from uavgym.render import Scene, aerospace_rotation
 from uavgym.rewards import TrackingReward
-from uavgym.scenarios.fixed_wing import FixedWingScenario, get_scenario
+from uavgym.scenarios.fixed_wing_attitude import FixedWingScenario, get_scenario
 
 OBS_ANGLE, OBS_RATE, OBS_ERROR = 0.3, 1.0, 0.05
 """Observation scales: attitude and reference (rad), body rates (rad/s), tracking error (rad)."""
@@ -55,13 +55,13 @@ TERMINATION_REASONS = {
 }
 
 
-class FixedWingBatch(PlantBatch):
+class FixedWingAttitudeBatch(PlantBatch):
     """N copies of the fixed-wing plant in one scenario, stepped together (the env's batch-first core).
 
     Per control period: the command (control moments) is saturated (+-u_bar_2, the rule of
     :func:`uavgym.effects.saturation.saturate`) and held; the 1-cosine gust and d2 are evaluated at each RK4
     stage's time, the Dryden gust is held over the period; RK4 sub-steps integrate the 6-DOF plant
-    (:func:`uavgym.plants.fixed_wing.derivatives`). The measurement is y = [sat1(chi1 + s), p, q, r]: the faulty
+    (:func:`uavgym.plants.fixed_wing_attitude.derivatives`). The measurement is y = [sat1(chi1 + s), p, q, r]: the faulty
     attitude clipped at +-u_bar_1 (the same saturation) and the rate gyros (**our choice**: paper 001 measures
     chi1 only; with chi1 alone chi2 and d1 enter alpha/beta/mu only as the sum g1 chi2 + d1 and cannot be
     told apart, so we add the gyros every fixed-wing autopilot has, unfaulted); with the scenario's
@@ -73,7 +73,7 @@ class FixedWingBatch(PlantBatch):
     d2: its sinusoids, then a step), :attr:`fault` (the attitude sensors' erf fault) and :attr:`sensor_noise`
     (the noise enters before the fault and the output saturation, so it is not the base's additive
     :attr:`noise`, which stays None). The whole period (saturation, effects, RK4, truth, termination code,
-    measurement and observation) is :func:`uavgym.kernels.fixed_wing.step`, one loop over the copies, compiled
+    measurement and observation) is :func:`uavgym.kernels.fixed_wing_attitude.step`, one loop over the copies, compiled
     when kernels are on and run by Python on the same functions when they are off; the effects' arithmetic is
     the kernel's, their parameters and filter states the effects' own.
     """
@@ -91,7 +91,7 @@ class FixedWingBatch(PlantBatch):
 
     @property
     def params(self) -> FixedWingParams:
-        """The airframe as simulated (:meth:`~uavgym.scenarios.fixed_wing.FixedWingScenario.simulated_params`);
+        """The airframe as simulated (:meth:`~uavgym.scenarios.fixed_wing_attitude.FixedWingScenario.simulated_params`);
         the controllers are told the scenario's ``plant``."""
         return self._simulated
 
@@ -120,9 +120,9 @@ class FixedWingBatch(PlantBatch):
         self.fault = ErfSensorFaultState(sc.fault, n) if sc.fault is not None else None
         self.sensor_noise = (MeasurementNoiseState(sc.measurement_noise, n) if sc.measurement_noise is not None
                              else None)
-        # the step's functions (:mod:`uavgym.kernels.fixed_wing`; importing it imports numba, so not at the
+        # the step's functions (:mod:`uavgym.kernels.fixed_wing_attitude`; importing it imports numba, so not at the
         # import of this module) and their per-copy arrays and constants (zeros for an effect the scenario lacks)
-        from uavgym.kernels import fixed_wing as kernel
+        from uavgym.kernels import fixed_wing_attitude as kernel
 
         self._kernel = kernel
         self._per_copy = dict(
@@ -192,7 +192,7 @@ class FixedWingBatch(PlantBatch):
             return self.scenario.reference(self.t[rows])
 
     def _observe(self, rows: np.ndarray | slice) -> np.ndarray:
-        """:func:`uavgym.kernels.fixed_wing.observe` of copies ``rows`` now, (n, TRUTH_SIZE)."""
+        """:func:`uavgym.kernels.fixed_wing_attitude.observe` of copies ``rows`` now, (n, TRUTH_SIZE)."""
         c, turbulence = self._per_copy, self.turbulence
         calm = self._no_dryden
         dryden = (turbulence.state, turbulence.sigma) if turbulence is not None else (calm[0], calm[2])
@@ -232,7 +232,7 @@ class FixedWingBatch(PlantBatch):
 
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, 18) from a measurement only (see the env docstring;
-        :func:`uavgym.kernels.fixed_wing.observation`)."""
+        :func:`uavgym.kernels.fixed_wing_attitude.observation`)."""
         out = np.empty((m.y.shape[0], OBS_SIZE), dtype=np.float32)
         self._kernel.observation_batch(
             np.ascontiguousarray(m.y, dtype=float), np.ascontiguousarray(m.reference, dtype=float),
@@ -249,7 +249,7 @@ class FixedWingBatch(PlantBatch):
         the controllers' nominal model at the true state, d1 = chi1_dot - f1_0(chi1) - g1(chi1) chi2 and
         d2 = chi2_dot - f2_0(chi1, chi2) - g2 u (f1_0, f2_0 at the trim airspeed, density and thrust and
         gamma = 0; u the input held now), chi1_dot along the plant's x_dot by the chain rule
-        (:func:`uavgym.plants.fixed_wing.wind_angle_rates`, :func:`uavgym.kernels.fixed_wing.observe`).
+        (:func:`uavgym.plants.fixed_wing_attitude.wind_angle_rates`, :func:`uavgym.kernels.fixed_wing_attitude.observe`).
         """
         if rows is None:
             return self._truth_of(self.t.copy(), self.x.copy(), self._kernel_rows(slice(None)))
@@ -281,7 +281,7 @@ class FixedWingBatch(PlantBatch):
     # ---------------------------------------------------------------- one control period
 
     def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
-        """One control period through :func:`uavgym.kernels.fixed_wing.step` (saturation, effects, RK4, the
+        """One control period through :func:`uavgym.kernels.fixed_wing_attitude.step` (saturation, effects, RK4, the
         Dryden filters moved on, truth, termination code, measurement and observation of the new state); the
         info adds ``output_saturated`` (the measured attitude at its limit)."""
         n, c, turbulence = self.num_envs, self._per_copy, self.turbulence
@@ -315,7 +315,7 @@ class FixedWingBatch(PlantBatch):
 class FixedWingAttitudeEnv(BatchEnv):
     """Fixed-wing attitude tracking under gusts, sensor faults and input/output saturation (paper 001).
 
-    Plant (:mod:`uavgym.plants.fixed_wing`): a body-axis 6-DOF rigid aircraft (the Aerosonde coefficients
+    Plant (:mod:`uavgym.plants.fixed_wing_attitude`): a body-axis 6-DOF rigid aircraft (the Aerosonde coefficients
     of Beard & McLain App. E, mass and inertia scaled to trim at alpha = 1 deg at 100 m/s and 3000 m: our
     choice), ISA density at altitude, an autothrottle holding 100 m/s, gusts through the air-relative
     velocity. The task is paper 001's: make chi1 = [alpha, beta, mu] follow chi1d with the control moments,
@@ -341,7 +341,7 @@ class FixedWingAttitudeEnv(BatchEnv):
 
     The true attitude is never in it. Controllers get the same as a :class:`uavgym.control.Measurement`
     through ``env.unwrapped.measurement``; ``control_spec.model`` (a
-    :class:`~uavgym.plants.fixed_wing_model.FixedWingModel`) is the nominal model and the output limits.
+    :class:`~uavgym.plants.fixed_wing_attitude_model.FixedWingModel`) is the nominal model and the output limits.
 
     ## Reward
 
@@ -355,7 +355,7 @@ class FixedWingAttitudeEnv(BatchEnv):
     ## Scenarios
 
     ``paper`` (default), ``paper-no-fault``, ``turbulence-light``, ``turbulence-moderate``,
-    ``turbulence-severe``, ``randomized`` (:mod:`uavgym.scenarios.fixed_wing`, which says what is the paper's
+    ``turbulence-severe``, ``randomized`` (:mod:`uavgym.scenarios.fixed_wing_attitude`, which says what is the paper's
     and what is ours).
 
     ## Episode end
@@ -369,7 +369,7 @@ class FixedWingAttitudeEnv(BatchEnv):
     The truth: ``time``, ``state`` (12), ``chi1`` / ``output`` (true alpha, beta, mu), ``chi2`` (true
     p, q, r), ``reference``, ``tracking_error``, ``airspeed``, ``gust`` (body axes, m/s), ``fault`` (s, rad),
     ``measured_attitude``, ``d1`` / ``d2`` (the lumped disturbances of the nominal model,
-    :meth:`FixedWingBatch.truth`), ``disturbance`` (paper 001's injected d2); after a step also
+    :meth:`FixedWingAttitudeBatch.truth`), ``disturbance`` (paper 001's injected d2); after a step also
     ``applied_input``, ``commanded_input``, ``saturated``, ``output_saturated``.
 
     ## Arguments
@@ -377,7 +377,7 @@ class FixedWingAttitudeEnv(BatchEnv):
     ``gym.make("uavgym/FixedWingAttitude-v0", scenario="paper", reward=None, render_mode=None)``
 
     :param scenario: a scenario name, a custom one as ``module:attribute`` or ``file.py:attribute``,
-        or a :class:`~uavgym.scenarios.fixed_wing.FixedWingScenario`
+        or a :class:`~uavgym.scenarios.fixed_wing_attitude.FixedWingScenario`
     :param reward: reward weights (:class:`TrackingReward`)
     :param render_mode: None or ``"rgb_array"`` (:meth:`render` draws :meth:`_scene`; see :mod:`uavgym.render`)
 
@@ -385,7 +385,7 @@ class FixedWingAttitudeEnv(BatchEnv):
     else raises a ValueError naming it, before the env changes).
     """
 
-    batch_type = FixedWingBatch
+    batch_type = FixedWingAttitudeBatch
     headline_metric = "rmse_rad"
     """The :meth:`episode_metrics` key the learned-vs-model-based comparison is about: attitude RMSE over alpha, beta, mu (paper 001's comparison)."""
 

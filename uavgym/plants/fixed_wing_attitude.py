@@ -71,7 +71,7 @@ def isa_density(altitude: np.ndarray | float) -> np.ndarray | float:
     """ISA troposphere density (kg/m^3) at geometric altitude h (m), 0 <= h <= 11 km (ICAO Doc 7488):
     T = 288.15 - 0.0065 h K, rho = 1.225 (T / 288.15)^(g0 / (R lapse) - 1), g0 = 9.80665 m/s^2,
     R = 287.053 J/(kg K); 0.9093 kg/m^3 at 3000 m. Elementwise: a float or an array (and compiled for a
-    float by :mod:`uavgym.kernels.fixed_wing`)."""
+    float by :mod:`uavgym.kernels.fixed_wing_attitude`)."""
     temperature = 288.15 - 0.0065 * altitude
     exponent = 9.80665 / (287.053 * 0.0065) - 1.0
     return 1.225 * (temperature / 288.15) ** exponent
@@ -181,7 +181,7 @@ class AirData(NamedTuple):
 
 # The functions written "elementwise" below are the one source of the plant's arithmetic: they take floats
 # or equal-shaped arrays, so numpy runs them on whole batches here and numba compiles them for one copy in
-# :mod:`uavgym.kernels.fixed_wing` (they call no other function of this module, and read the airframe from
+# :mod:`uavgym.kernels.fixed_wing_attitude` (they call no other function of this module, and read the airframe from
 # the flat arrays of :func:`aero_constants`).
 
 
@@ -339,7 +339,7 @@ def inverse_inertia(params: FixedWingParams) -> np.ndarray:
 def derivatives(x: np.ndarray, moment: np.ndarray, gust: np.ndarray, d2: np.ndarray, params: FixedWingParams,
                 thrust: np.ndarray | None = None) -> np.ndarray:
     """x_dot (N, 12) of the 6-DOF model (module docstring, :func:`rates`), batch-first;
-    ``tests/test_fixed_wing.py`` checks it against the wind-axis model.
+    ``tests/test_fixed_wing_attitude.py`` checks it against the wind-axis model.
 
     :param x: states (N, 12)
     :param moment: applied (saturated) control moments [L_c, M_c, N_c] (N, 3) (N m)
