@@ -24,6 +24,8 @@ sys.path.insert(0, str(ROOT))
 from uavgym.manifest import PLANTS  # noqa: E402
 
 BEFORE_ISSUE_15 = "52c04fd"
+FORMER_NAMES = {"quadrotor_trajectory": "quadrotor_6dof", "fixed_wing_attitude": "fixed_wing"}
+"""The plants' module names before issue 15 gave each plant its id's name, where they differed."""
 SHARED = ("uavgym/envs/batch.py", "uavgym/vector/plant.py", "uavgym/kernels/rk4.py")
 _SKIP = {tokenize.COMMENT, tokenize.NL, tokenize.NEWLINE, tokenize.INDENT, tokenize.DEDENT, tokenize.ENDMARKER}
 _STATEMENT_EDGE = {tokenize.NEWLINE, tokenize.NL, tokenize.INDENT, tokenize.DEDENT, tokenize.ENDMARKER}
@@ -72,8 +74,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| plant | lines {args.base} | lines now | code lines {args.base} | code lines now | change (code) |")
     print("|---|---|---|---|---|---|")
     for spec in PLANTS:
-        paths = [f"uavgym/{folder}/{spec.name}.py" for folder in ("envs", "vector", "kernels")]
-        (old, old_code), (new, new_code) = count(paths, args.base), count(paths, None)
+        def paths(name: str) -> list[str]:
+            return [f"uavgym/{folder}/{name}.py" for folder in ("envs", "vector", "kernels")]
+
+        former = paths(FORMER_NAMES.get(spec.name, spec.name))  # at a revision before the renames
+        (old, old_code) = max(count(former, args.base), count(paths(spec.name), args.base))
+        (new, new_code) = count(paths(spec.name), None)
         print(f"| {spec.name} | {old} | {new} | {old_code} | {new_code} | {100 * (new_code / old_code - 1):+.0f} % |")
     lines, code = count(list(SHARED), None)
     print(f"shared base now ({', '.join(SHARED)}): {lines} lines, {code} code lines")
