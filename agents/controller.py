@@ -101,12 +101,12 @@ def actor_of(config: RunConfig, state: dict[str, np.ndarray], source: str) -> Ac
     return Actor.from_state(state, config.algo, arch, observation_space, action_space, source)
 
 
-def load_actor(run_dir: str | Path) -> tuple[Actor, RunConfig]:
-    """The actor of a run directory and its config, loaded without unpickling anything from it.
+def run_files(run_dir: str | Path) -> tuple[RunConfig, Path]:
+    """A run directory's validated config and the path of its ``model.zip`` (nothing read from the model yet).
 
     :param run_dir: the run directory
     :raises FileNotFoundError: no ``config.json`` or ``model.zip``
-    :raises ValueError: an invalid config, or weights that are not this policy's actor
+    :raises ValueError: an invalid config
     """
     run_dir = Path(run_dir)
     config = RunConfig.load(run_dir)
@@ -114,6 +114,17 @@ def load_actor(run_dir: str | Path) -> tuple[Actor, RunConfig]:
     path = run_dir / MODEL_FILE
     if not path.is_file():
         raise FileNotFoundError(f"no {MODEL_FILE} in {run_dir}")
+    return config, path
+
+
+def load_actor(run_dir: str | Path) -> tuple[Actor, RunConfig]:
+    """The actor of a run directory and its config, loaded without unpickling anything from it.
+
+    :param run_dir: the run directory
+    :raises FileNotFoundError: no ``config.json`` or ``model.zip``
+    :raises ValueError: an invalid config, or weights that are not this policy's actor
+    """
+    config, path = run_files(run_dir)
     return actor_of(config, read_state(path), f"{path}: {POLICY_WEIGHTS}"), config
 
 

@@ -14,7 +14,7 @@ from stable_baselines3.common.policies import BasePolicy
 from agents.actor import POLICY_WEIGHTS, architecture, read_state
 from agents.algorithms import ALGORITHMS, policy_kwargs_for
 from agents.config import CONFIG_FILE, RunConfig, make_env
-from agents.controller import MODEL_FILE
+from agents.controller import MODEL_FILE, run_files
 from agents.hyperparameters import activation_classes
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = activation_classes()
@@ -106,12 +106,7 @@ def load_policy(run_dir: str | Path) -> tuple[BasePolicy, RunConfig]:
     :raises FileNotFoundError: no ``config.json`` or ``model.zip``
     :raises ValueError: an invalid config, or weights that are not this policy's tensors
     """
-    run_dir = Path(run_dir)
-    config = RunConfig.load(run_dir)
-    config.validate()
-    path = run_dir / MODEL_FILE
-    if not path.is_file():
-        raise FileNotFoundError(f"no {MODEL_FILE} in {run_dir}")
+    config, path = run_files(run_dir)
     policy = build_policy(config)
     state = read_weights(path)
     expected = {name: (tuple(t.shape), t.dtype) for name, t in policy.state_dict().items()}
