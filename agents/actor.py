@@ -174,9 +174,9 @@ class _TensorUnpickler(pickle.Unpickler):
 
     def persistent_load(self, pid: Any) -> np.ndarray:
         if not (isinstance(pid, tuple) and len(pid) == 5 and pid[0] == "storage" and isinstance(pid[1], _Storage)
-                and isinstance(pid[2], str) and pid[3] == "cpu" and type(pid[4]) is int):
+                and isinstance(pid[2], str) and isinstance(pid[3], str) and type(pid[4]) is int):
             raise pickle.UnpicklingError(f"a storage record is malformed: {pid!r:.60}")
-        _, code, key, _, numel = pid
+        _, code, key, _, numel = pid  # the location (cpu, cuda:0) is where it was saved from; read to the CPU
         try:
             raw = self.archive.read(f"{self.prefix}/data/{key}")
         except KeyError:

@@ -93,6 +93,17 @@ def test_actor_maps_to_a_bounded_action_space_as_sb3_does(tmp_path):
         np.testing.assert_allclose(actor(obs), policy.predict(obs, deterministic=True)[0], rtol=0, atol=1e-5)
 
 
+def test_the_actor_knows_every_activation_a_config_may_name():
+    from agents import hyperparameters
+    from agents.policy import ACTIVATIONS as TORCH_ACTIVATIONS
+
+    assert set(ACTIVATIONS) == set(hyperparameters.ACTIVATIONS) == set(TORCH_ACTIVATIONS)
+    x = np.linspace(-3.0, 3.0, 61)
+    for name, function in ACTIVATIONS.items():
+        expected = TORCH_ACTIVATIONS[name]()(torch.from_numpy(x)).numpy()
+        np.testing.assert_allclose(function(x), expected, rtol=0, atol=1e-12, err_msg=name)
+
+
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
 def test_the_defaults_are_sb3s(algo):
     policy = ALGORITHMS[algo].policy_aliases["MlpPolicy"](OBS, ACT, lambda _: 1e-3)
