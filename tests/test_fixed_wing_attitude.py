@@ -339,13 +339,12 @@ def test_kernel_rk4_matches_the_integrator_over_the_numpy_derivatives():
 
     expected = integrate_zoh(f, x, 0.01, 2)
     P, K, Ji = fw.aero_constants(p), fw.throttle_constants(p), fw.inverse_inertia(p)
-    out, xd, W, E = np.empty_like(x), np.empty_like(x), np.empty((6, 12)), np.empty((2, 3))
+    out, xd, work, w = x.copy(), np.empty_like(x), np.empty((5, 12)), np.empty((2, kernel.FORCING_SIZE))
     sine_params = np.stack([d.params for d in sines], 1)
     for i in range(n):  # the kernel's per-copy functions, called from Python
-        kernel.integrate(x, i, u, held[i], gust.params, sc.gust.duration, sine_params, step.params,
-                         step.time.astype(float), True, t0[i], 0.01, 2, P, K, Ji, out, W, E)
-        E[0], E[1] = held[i], 1e-3 * u[i]
-        kernel.derivatives(x, i, u, i, E, P, K, Ji, xd, i)
+        forcing_args = (held[i], gust.params, sc.gust.duration, sine_params, step.params, step.time.astype(float), True)
+        kernel.rk4(out[i], i, t0[i], 0.01, 2, work, w, forcing_args, (u, P, K, Ji))
+        kernel.derivatives(x[i], np.concatenate([held[i], 1e-3 * u[i]]), xd[i], i, (u, P, K, Ji))
     np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-10)
     np.testing.assert_allclose(xd, fw.derivatives(x, u, held, u * 1e-3, p), rtol=1e-12, atol=1e-10)
 

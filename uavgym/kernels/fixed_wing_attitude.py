@@ -6,16 +6,16 @@ The physics is not written here. The elementwise functions of :mod:`uavgym.plant
 :func:`~uavgym.plants.fixed_wing_attitude.isa_density`) and of :mod:`uavgym.plants.fixed_wing_attitude_model` (the nominal
 model's ``*_terms``) are compiled for one copy as they stand; numpy runs the same functions on batches. What
 this module adds, per copy: the effects at a time (the 1-cosine gust, d2's sinusoids and step, the erf sensor
-fault, one period of the Dryden filters), the RK4 over one control period (the arithmetic of
-:func:`uavgym.integrators.integrate_zoh`, with the 1-cosine gust and d2 at each stage's time and the Dryden gust
-held), the truth (with chi1_dot by the chain rule, :func:`~uavgym.plants.fixed_wing_attitude.wind_angle_rates`) and the
-measurement, the termination code and the observation (:class:`uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch` says what
-each is).
+fault, one period of the Dryden filters), the right-hand side and the forcing of the one RK4 of the kernels
+(:data:`rk4`, :func:`uavgym.kernels.rk4.make_rk4`: the arithmetic of :func:`uavgym.integrators.integrate_zoh`, with
+the 1-cosine gust and d2 at each stage's time and the Dryden gust held), the truth (with chi1_dot by the chain
+rule, :func:`~uavgym.plants.fixed_wing_attitude.wind_angle_rates`) and the measurement, the termination code
+and the observation (:class:`uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch` says what each is).
 
 Every function is made by :func:`uavgym.kernels.njit`: compiled with kernels on, the very same functions run
 as Python with kernels off (``UAVGYM_NUMBA=0`` or no numba), so there is one path and one source. The
 saturation is :func:`uavgym.kernels.scalar.clip`.
-``tests/test_fixed_wing_attitude.py`` compares the compiled run with the Python run, and :func:`integrate` with
+``tests/test_fixed_wing_attitude.py`` compares the compiled run with the Python run, and :data:`rk4` with
 :func:`uavgym.integrators.integrate_zoh` over :func:`uavgym.plants.fixed_wing_attitude.derivatives`.
 """
 
@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from uavgym.kernels import njit
+from uavgym.kernels.rk4 import make_rk4
 from uavgym.kernels.scalar import clip
 from uavgym.plants import fixed_wing_attitude as plant
 from uavgym.plants import fixed_wing_attitude_model as model
@@ -46,31 +47,36 @@ _f2_terms = _inline(model.f2_terms)
 TRUTH_SIZE = 37
 """Length of one copy's row written by :func:`observe`."""
 
+STATE_SIZE = 12
+"""Length of one copy's state (:func:`uavgym.plants.fixed_wing_attitude.derivatives`)."""
 
-# Copies are addressed by their row in the batch arrays (no per-copy array views: in a compiled loop a view
-# costs as much as the arithmetic it serves); ``E`` is a scratch (2, 3) array: row 0 the gust, row 1 d2. Every
-# per-copy function is inlined into the batch loops that call it (``njit(inline=True)``: a compiled call would
-# cost an atomic reference-count update per array argument, more than the arithmetic), and written so that each
-# has few call sites (the RK4 stages are one loop), which keeps the inlined loops quick to compile.
+FORCING_SIZE = 6
+"""Length of one copy's forcing ``w`` (:func:`effects_at`): the body-axis gust (3, m/s), then d2 (3, rad/s^2)."""
+
+
+# Copies are addressed by their row in the batch arrays; the forcing ``E`` (:data:`FORCING_SIZE`,) is scratch.
+# Every per-copy function is inlined into the batch loops that call it (``njit(inline=True)``: a compiled call
+# would cost an atomic reference-count update per array argument, more than the arithmetic).
 
 
 @_inline
-def derivatives(x, row, moment, m_row, E, P, K, Ji, out, out_row):
-    """:func:`uavgym.plants.fixed_wing_attitude.derivatives` (autothrottle thrust) of the state ``x[row]`` (12,) with the
-    moment ``moment[m_row]`` (3,), the gust ``E[0]`` and d2 ``E[1]`` into ``out[out_row]``; ``P`` / ``K`` the
-    airframe's :func:`~uavgym.plants.fixed_wing_attitude.aero_constants` / :func:`~uavgym.plants.fixed_wing_attitude.throttle_constants`,
-    ``Ji`` = J^-1."""
-    va, alpha, beta, ca, sa, cb, sb = _relative_wind(x[row, 3], x[row, 4], x[row, 5], E[0, 0], E[0, 1], E[0, 2])
-    r = _rates(x[row, 3], x[row, 4], x[row, 5], x[row, 6], x[row, 7], x[row, 8], x[row, 9], x[row, 10], x[row, 11],
-               moment[m_row, 0], moment[m_row, 1], moment[m_row, 2], E[1, 0], E[1, 1], E[1, 2], va, alpha, beta,
-               ca, sa, cb, sb, _throttle(va, K), _isa_density(-x[row, 2]), P, Ji)
+def derivatives(x, E, out, i, args):
+    """:func:`uavgym.plants.fixed_wing_attitude.derivatives` (autothrottle thrust) of copy ``i``'s state ``x``
+    (12,) under the forcing ``E`` (gust ``E[0:3]``, d2 ``E[3:6]``; :func:`effects_at`) into ``out`` (12,), in the
+    form of :func:`uavgym.kernels.rk4.make_rk4`. ``args`` = ``(moment, P, K, Ji)``: the moment ``moment[i]``
+    (3,), the airframe's :func:`~uavgym.plants.fixed_wing_attitude.aero_constants` /
+    :func:`~uavgym.plants.fixed_wing_attitude.throttle_constants`, ``Ji`` = J^-1."""
+    moment, P, K, Ji = args
+    va, alpha, beta, ca, sa, cb, sb = _relative_wind(x[3], x[4], x[5], E[0], E[1], E[2])
+    r = _rates(x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11], moment[i, 0], moment[i, 1], moment[i, 2],
+               E[3], E[4], E[5], va, alpha, beta, ca, sa, cb, sb, _throttle(va, K), _isa_density(-x[2]), P, Ji)
     for c in range(12):
-        out[out_row, c] = r[c]
+        out[c] = r[c]
 
 
 @_inline
 def gust_at(s, i, wind, gust, duration, E):
-    """The body-axis gust ``E[0]`` (m/s) of copy ``i`` at time ``s`` (s): the held Dryden gust ``wind`` (3,) plus
+    """The body-axis gust ``E[0:3]`` (m/s) of copy ``i`` at time ``s`` (s): the held Dryden gust ``wind`` (3,) plus
     the 1-cosine gust A (1 - cos(2 pi (s - t0) / T)) / 2 inside it (``gust[i]`` = (A_u, A_v, A_w, t0), T =
     ``duration``, none when ``duration`` <= 0; :class:`uavgym.effects.turbulence.DiscreteGust`)."""
     shape = 0.0
@@ -79,7 +85,7 @@ def gust_at(s, i, wind, gust, duration, E):
         if z >= 0.0 and z <= 1.0:
             shape = 0.5 * (1.0 - math.cos(2.0 * np.pi * z))
     for k in range(3):
-        E[0, k] = wind[k] + gust[i, k] * shape if duration > 0.0 else wind[k]
+        E[k] = wind[k] + gust[i, k] * shape if duration > 0.0 else wind[k]
 
 
 @_inline
@@ -96,7 +102,7 @@ def gust_rate(s, i, gust, duration):
 
 @_inline
 def d2_at(s, i, sines, steps, step_time, has_step, E):
-    """Paper 001's d2 ``E[1]`` (rad/s^2) of copy ``i`` at time ``s`` (s): sum_j a_j sin(w_j s + phi_j) over its
+    """Paper 001's d2 ``E[3:6]`` (rad/s^2) of copy ``i`` at time ``s`` (s): sum_j a_j sin(w_j s + phi_j) over its
     sinusoids ``sines[i]`` (S, 3, 3) (rows amplitude, frequency, phase;
     :class:`uavgym.effects.disturbances.SinusoidalDisturbance`) plus, with ``has_step``, the step heights
     ``steps[i]`` from the instants ``step_time`` on (:class:`~uavgym.effects.disturbances.StepDisturbance`)."""
@@ -106,38 +112,23 @@ def d2_at(s, i, sines, steps, step_time, has_step, E):
             total = total + sines[i, j, 0, k] * math.sin(sines[i, j, 1, k] * s + sines[i, j, 2, k])
         if has_step:
             total = total + (steps[i, k] if s >= step_time[k] - 1e-12 else 0.0)
-        E[1, k] = total
+        E[3 + k] = total
 
 
 @_inline
-def integrate(x, i, moment, wind, gust, duration, sines, steps, step_time, has_step, t0, period, substeps, P, K,
-              Ji, out, W, E):
-    """Copy ``i`` over one control period: ``substeps`` RK4 steps from ``x[i]`` at time ``t0`` (s) with
-    ``moment[i]`` and the Dryden gust ``wind`` (3,) held (:func:`uavgym.integrators.integrate_zoh`'s
-    arithmetic; the effects of :func:`gust_at` and :func:`d2_at` at each stage's time), into ``out[i]``; ``W``
-    scratch (6, 12): row 0 the state, row 1 a stage's state x + a k, rows 2-5 the stage derivatives k1-k4."""
-    h = period / substeps
-    sixth = h / 6.0
-    for c in range(12):
-        W[0, c] = x[i, c]
-    for step in range(substeps):
-        tau = step * h
-        for stage in range(4):  # k_s at x + a_s k_(s-1), a = (0, h/2, h/2, h), the effects at t0 + tau + a_s
-            if stage != 2:  # k2 and k3 share the midpoint's effects
-                s = t0 + tau if stage == 0 else t0 + (tau + (h if stage == 3 else 0.5 * h))
-                gust_at(s, i, wind, gust, duration, E)
-                d2_at(s, i, sines, steps, step_time, has_step, E)
-            row = 0
-            if stage > 0:
-                a = h if stage == 3 else 0.5 * h
-                for c in range(12):
-                    W[1, c] = W[0, c] + a * W[1 + stage, c]
-                row = 1
-            derivatives(W, row, moment, i, E, P, K, Ji, W, 2 + stage)
-        for c in range(12):
-            W[0, c] = W[0, c] + sixth * (W[2, c] + 2.0 * W[3, c] + 2.0 * W[4, c] + W[5, c])
-    for c in range(12):
-        out[i, c] = W[0, c]
+def effects_at(s, E, i, args):
+    """The forcing ``E`` (:data:`FORCING_SIZE`,) of copy ``i`` at time ``s`` (s), in the form of
+    :func:`uavgym.kernels.rk4.make_rk4`: the gust of :func:`gust_at` and d2 of :func:`d2_at`. ``args`` =
+    ``(wind, gust, duration, sines, steps, step_time, has_step)``, ``wind`` (3,) the Dryden gust held."""
+    wind, gust, duration, sines, steps, step_time, has_step = args
+    gust_at(s, i, wind, gust, duration, E)
+    d2_at(s, i, sines, steps, step_time, has_step, E)
+
+
+rk4 = make_rk4(derivatives, STATE_SIZE, effects_at)
+"""One control period of one copy: ``substeps`` RK4 steps with the moment and the Dryden gust held, the
+1-cosine gust and d2 at each stage's time (:func:`uavgym.kernels.rk4.make_rk4` of :func:`derivatives` and
+:func:`effects_at`)."""
 
 
 @_inline
@@ -160,18 +151,19 @@ def dryden_gust(i, has_turbulence, state, sigma, C, wind):
 
 
 @_inline
-def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time, has_step, fault, fault_rate,
-            fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0, nominal, W, E,
-            out):
-    """Truth and measurement of copy ``i`` at time ``t`` (s), state ``x[i]``, input ``u[i]`` held, reference
-    chi1d = ``reference[i, 0]`` (its
+def observe(x, i, t, reference, forcing_args, rhs_args, fault, fault_rate, fault_start, has_fault, output_limit,
+            has_output_limit, noise, has_noise, P0, C0, nominal, xdot, E, out):
+    """Truth and measurement of copy ``i`` at time ``t`` (s), state ``x[i]``, reference chi1d = ``reference[i, 0]``
+    (its
     :meth:`~uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.truth` and
     :meth:`~uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.measurement`).
 
-    ``wind`` (3,) the Dryden gust held now; ``fault[i]`` (3,) the erf fault's amplitudes,
+    ``forcing_args`` those of :func:`effects_at` (the Dryden gust held now), ``rhs_args`` = ``(u, P, K, Ji)`` those
+    of :func:`derivatives` (the input ``u[i]`` held); ``fault[i]`` (3,) the erf fault's amplitudes,
     s_k = A_k erf(k_k max(t - t0, 0)) (:class:`uavgym.effects.faults.ErfSensorFault`); ``noise[i]`` (6,) the
     measurement noise now; ``P0``, ``C0`` and ``nominal`` = (V_0, rho_0, T_0): the controllers' model
-    (:class:`~uavgym.plants.fixed_wing_attitude_model.FixedWingModel`); ``W`` scratch (row 0: x_dot). Writes ``out[i]``
+    (:class:`~uavgym.plants.fixed_wing_attitude_model.FixedWingModel`); ``xdot`` (12,) and ``E``
+    (:data:`FORCING_SIZE`,) scratch. Writes ``out[i]``
     (:data:`TRUTH_SIZE`,): chi1 (3), airspeed, gust (3), d2 injected (3), fault s (3), measured attitude
     sat1(chi1 + s) (3), d1 (3), lumped d2 (3), y = [sat1(chi1 + n1 + s), chi2 + n2] (6), 1.0 where
     chi1 + s is at its output limit (3), else 0.0, the tracking error chi1 - chi1d (3) and chi1d (3).
@@ -180,18 +172,18 @@ def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time
     d2 = chi2_dot - f2_0(chi1, chi2) - g2 u, chi1_dot along x_dot by the chain rule
     (:func:`uavgym.plants.fixed_wing_attitude.wind_angle_rates`; the rate of the gust, :func:`gust_rate`).
     """
-    gust_at(t, i, wind, gust, duration, E)
-    d2_at(t, i, sines, steps, step_time, has_step, E)
+    gust, duration, u = forcing_args[1], forcing_args[2], rhs_args[0]
+    effects_at(t, E, i, forcing_args)
     for k in range(3):
-        out[i, 4 + k], out[i, 7 + k] = E[0, k], E[1, k]
-    va, alpha, beta, ca, sa, cb, sb = _relative_wind(x[i, 3], x[i, 4], x[i, 5], E[0, 0], E[0, 1], E[0, 2])
+        out[i, 4 + k], out[i, 7 + k] = E[k], E[3 + k]
+    va, alpha, beta, ca, sa, cb, sb = _relative_wind(x[i, 3], x[i, 4], x[i, 5], E[0], E[1], E[2])
     sf, cf, st, ct = np.sin(x[i, 6]), np.cos(x[i, 6]), np.sin(x[i, 7]), np.cos(x[i, 7])
     mu, _ = _wind_axis_angles(ca, sa, cb, sb, sf, cf, st, ct)
     out[i, 0], out[i, 1], out[i, 2], out[i, 3] = alpha, beta, mu, va
-    derivatives(x, i, u, i, E, P, K, Ji, W, 0)
+    derivatives(x[i], E, xdot, i, rhs_args)
     gu, gv, gw = gust_rate(t, i, gust, duration)
-    chi1_dot = _wind_angle_rates(x[i, 3] - E[0, 0], x[i, 4] - E[0, 1], x[i, 5] - E[0, 2], W[0, 3] - gu,
-                                 W[0, 4] - gv, W[0, 5] - gw, va, ca, sa, cb, sb, sf, cf, st, ct, W[0, 6], W[0, 7])
+    chi1_dot = _wind_angle_rates(x[i, 3] - E[0], x[i, 4] - E[1], x[i, 5] - E[2], xdot[3] - gu, xdot[4] - gv,
+                                 xdot[5] - gw, va, ca, sa, cb, sb, sf, cf, st, ct, xdot[6], xdot[7])
     pr, qr, rr = x[i, 9], x[i, 10], x[i, 11]
     f1 = _f1_terms(alpha, beta, mu, nominal[0], nominal[1], nominal[2], 0.0, P0)
     g00, g02, g10, g12, g20, g22 = _g1_terms(alpha, beta)
@@ -211,7 +203,7 @@ def observe(x, i, u, t, reference, wind, gust, duration, sines, steps, step_time
         out[i, 31 + k] = out[i, k] - reference[i, 0, k]
         out[i, 34 + k] = reference[i, 0, k]
         out[i, 16 + k] = (chi1_dot[k] - f1[k]) - g1chi2[k]
-        out[i, 19 + k] = (W[0, 9 + k] - f2[k]) - g2u[k]
+        out[i, 19 + k] = (xdot[9 + k] - f2[k]) - g2u[k]
         if has_noise:
             noisy = (out[i, k] + noise[i, k]) + s
             out[i, 22 + k] = clip(noisy, output_limit[k]) if has_output_limit else noisy
@@ -228,12 +220,12 @@ def observe_batch(x, u, t, reference, dryden_state, dryden_sigma, gust, sines, s
     """:func:`observe` of every copy into ``out`` (N, :data:`TRUTH_SIZE`), the Dryden gust held now from the
     filter states (:func:`dryden_gust`, ``dryden_output`` = C): the per-copy arrays (leading N) first, then the
     constants."""
-    W, E, wind = np.empty((6, 12)), np.empty((2, 3)), np.empty(3)
+    xdot, E, wind = np.empty(STATE_SIZE), np.empty(FORCING_SIZE), np.empty(3)
+    forcing_args, rhs_args = (wind, gust, duration, sines, steps, step_time, has_step), (u, P, K, Ji)
     for i in range(x.shape[0]):
         dryden_gust(i, has_turbulence, dryden_state, dryden_sigma, dryden_output, wind)
-        observe(x, i, u, t[i], reference, wind, gust, duration, sines, steps, step_time, has_step, fault,
-                fault_rate, fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0, C0,
-                nominal, W, E, out)
+        observe(x, i, t[i], reference, forcing_args, rhs_args, fault, fault_rate, fault_start, has_fault, output_limit,
+                has_output_limit, noise, has_noise, P0, C0, nominal, xdot, E, out)
 
 
 @_inline
@@ -267,8 +259,8 @@ def step(x, command, t0, t1, gust, sines, steps, dryden_state, dryden_noise, dry
          input_low, input_high, obs_scale, fine_scale, envelope, dryden_filter, period, substeps):
     """One control period of every copy, as :meth:`uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.period` describes it.
 
-    Per copy: the command (N, 3) saturated at ``limit`` (3,) and held; :func:`integrate` from the times
-    ``t0`` (N,) with the Dryden gust of the filter states ``dryden_state`` (N, 3, 2) held (:func:`dryden_gust`,
+    Per copy: the command (N, 3) saturated at ``limit`` (3,) and held; :data:`rk4` from the states ``x``
+    (N, 12) at the times ``t0`` (N,) into ``x_out``, with the Dryden gust of the filter states ``dryden_state`` (N, 3, 2) held (:func:`dryden_gust`,
     sigma ``dryden_sigma`` (N, 3)); with ``has_turbulence`` the filters moved one period on by this period's
     noise ``dryden_noise`` (N, 3, 2) into ``dryden_out``; then at the times ``t1`` (N,), with the new Dryden
     gust and the reference ``reference`` (N, 3, 3), :func:`observe` into ``truth`` (N, :data:`TRUTH_SIZE`), the
@@ -277,21 +269,22 @@ def step(x, command, t0, t1, gust, sines, steps, dryden_state, dryden_noise, dry
     :func:`observation` of the measurement into ``obs``. The per-copy arrays (leading N) come first, then the constants;
     ``dryden_filter`` = (Phi, chol(Q_d), C) of :meth:`uavgym.effects.turbulence.DrydenTurbulence.discrete`.
     """
-    W, E, wind = np.empty((6, 12)), np.empty((2, 3)), np.empty(3)
+    work, w, wind = np.empty((5, STATE_SIZE)), np.empty((2, FORCING_SIZE)), np.empty(3)
     Phi, chol, C = dryden_filter
+    forcing_args, rhs_args = (wind, gust, duration, sines, steps, step_time, has_step), (applied, P, K, Ji)
     for i in range(x.shape[0]):
         for k in range(3):
             applied[i, k] = clip(command[i, k], limit[k])
             saturated[i, k] = abs(command[i, k]) >= limit[k]
         dryden_gust(i, has_turbulence, dryden_state, dryden_sigma, C, wind)
-        integrate(x, i, applied, wind, gust, duration, sines, steps, step_time, has_step, t0[i], period, substeps,
-                  P, K, Ji, x_out, W, E)
+        for c in range(STATE_SIZE):
+            x_out[i, c] = x[i, c]
+        rk4(x_out[i], i, t0[i], period, substeps, work, w, forcing_args, rhs_args)
         if has_turbulence:
             dryden_period(i, dryden_state, dryden_noise, Phi, chol, dryden_out)
         dryden_gust(i, has_turbulence, dryden_out, dryden_sigma, C, wind)
-        observe(x_out, i, applied, t1[i], reference, wind, gust, duration, sines, steps, step_time, has_step, fault,
-                fault_rate, fault_start, has_fault, output_limit, has_output_limit, noise, has_noise, P, K, Ji, P0,
-                C0, nominal, W, E, truth)
+        observe(x_out, i, t1[i], reference, forcing_args, rhs_args, fault, fault_rate, fault_start, has_fault,
+                output_limit, has_output_limit, noise, has_noise, P0, C0, nominal, work[0], w[0], truth)
         finite = True
         for c in range(12):
             finite = finite and math.isfinite(x_out[i, c])
