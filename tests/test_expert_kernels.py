@@ -128,18 +128,6 @@ def fly_with_resets(env_id, scenario, make_pair, check, n=5, steps=120):
     return firsts
 
 
-def test_the_python_source_of_the_kernel_is_what_runs_without_numba():
-    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
-    out = []
-    for use_kernel in (True, False):
-        env = gym.make(ENV_ID, scenario="paper-step")
-        controller = FiniteTimeBackstepping(env.unwrapped.control_spec, 1)
-        controller.use_kernel = use_kernel
-        out.append(rollout(env, controller, seed=7))
-    assert out[0]["steps"] == out[1]["steps"] > 100
-    assert_close(out[0]["applied_input"], out[1]["applied_input"], "applied_input")
-
-
 @pytest.mark.parametrize("cls", CONTROLLERS, ids=lambda c: c.__name__)
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
 def test_rollout_matches_numpy(cls, scenario):
@@ -371,19 +359,6 @@ def test_fixed_wing_attitude_rollout_matches_numpy(variant, scenario):
             np.testing.assert_allclose(compiled[key], value, rtol=1e-7, atol=TOL, err_msg=f"{variant} on {scenario}: {key}")
 
 
-def test_fixed_wing_attitude_python_source_of_the_kernel_is_what_runs_without_numba():
-    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
-    out = []
-    for use_kernel in (True, False):
-        env = gym.make(FW_ID, scenario="paper")
-        controller = ObserverBackstepping(env.unwrapped.control_spec, 1)
-        controller.use_kernel = use_kernel
-        out.append(fw_rollout(env, controller))
-    assert out[0]["steps"] == out[1]["steps"] > 100
-    for key in ("applied_input", "attitude_estimate", "fault_estimate", "d1_estimate", "estimate"):
-        assert_close(out[0][key], out[1][key], key)
-
-
 @pytest.mark.parametrize("variant", sorted(FW_VARIANTS))
 @pytest.mark.parametrize("scenario", ["paper", "randomized"])
 def test_fixed_wing_attitude_batch_with_resets_matches_numpy(variant, scenario):
@@ -514,19 +489,6 @@ def test_slung_load_batch_with_resets_matches_numpy(name):
     assert fly_with_resets(SL_ID, "randomized", lambda spec, n: sl_pair(name, spec, n), check) > 5
 
 
-def test_slung_load_python_source_of_the_kernel_is_what_runs_without_numba():
-    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
-    out = []
-    for use_kernel in (True, False):
-        env = gym.make(SL_ID, scenario="paper")
-        controller = sl.CFOAntiSwing(env.unwrapped.control_spec, 1)
-        controller.use_kernel = use_kernel
-        out.append(rollout_batch(env, [controller], [[7]], record=[["disturbance_estimate", "energy"]])[0][0])
-    assert out[0]["steps"] == out[1]["steps"] > 100
-    for key in ("applied_input", "estimate", "energy"):
-        assert_close(out[0][key], out[1][key], key)
-
-
 # ---------------------------------------------------------------- paper 002: PredictorUDE
 
 from baselines import quadrotor_delay as qd  # noqa: E402
@@ -604,18 +566,6 @@ def test_delay_batch_with_resets_matches_numpy(cls, scenario):
             assert_close(sc[key], sr[key], f"{cls.__name__}, step {k}: {key}")
 
     assert fly_with_resets(QD_ID, scenario, lambda spec, n: qd_pair(cls, spec, n), check) > 5
-
-
-def test_delay_python_source_of_the_kernel_is_what_runs_without_numba():
-    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
-    out = []
-    for use_kernel in (True, False):
-        env = gym.make(QD_ID, scenario="flight")
-        controller = qd.PredictorUDE(env.unwrapped.control_spec, 1)
-        controller.use_kernel = use_kernel
-        out.append(rollout(env, controller, seed=7))
-    assert out[0]["steps"] == out[1]["steps"] > 100
-    assert_close(out[0]["applied_input"], out[1]["applied_input"], "applied_input")
 
 
 # ---------------------------------------------------------------- paper 003: NPBSSM and its four rivals
@@ -743,21 +693,6 @@ def test_6dof_batch_with_resets_matches_numpy(cls):
     assert fly_with_resets(TR_ID, "randomized", lambda spec, n: tr_pair(cls, spec, n), check) > 5
 
 
-@pytest.mark.parametrize("cls", TR_CONTROLLERS, ids=lambda c: c.__name__)
-def test_6dof_python_source_of_the_kernel_is_what_runs_without_numba(cls):
-    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled controller's trajectory."""
-    out = []
-    for use_kernel in (True, False):
-        env = gym.make(TR_ID, scenario="paper")
-        controller = cls(env.unwrapped.control_spec, 1)
-        controller.use_kernel = use_kernel
-        out.append(rollout(env, controller, seed=7))
-    assert out[0]["steps"] == out[1]["steps"] > 100
-    for key in ("applied_input", "tracking_error", "estimate"):
-        if key in out[1]:
-            assert_close(out[0][key], out[1][key], key)
-
-
 def test_6dof_exact_zeros_saturation_and_non_finite_readings_match_numpy():
     """Exact zeros (sign 0, 0 ** a: hover on the reference), the acceleration envelope and tilt clip (a far
     reference), thrust desaturation, and a NaN reading, over 30 acts of each controller."""
@@ -779,3 +714,43 @@ def test_6dof_exact_zeros_saturation_and_non_finite_readings_match_numpy():
                 u = compiled.act(m)
             np.testing.assert_allclose(u, u_ref, rtol=0, atol=TOL, equal_nan=True, err_msg=f"{cls.__name__} {k}")
             yk = yk + [0.0, 0.0, 0.0, 0.001, -0.002, 0.0, 0.0, 0.0, 0.0, 0.01, 0.0, -0.01]
+
+
+# ---------------------------------------------------------------- every expert: the Python source is what runs
+
+
+def fly_seed_7(env, controller):
+    """One episode from seed 7."""
+    return rollout(env, controller, seed=7)
+
+
+def sl_rollout(env, controller):
+    """One episode from seed 7 with the slung-load expert's estimate and the energy recorded."""
+    return rollout_batch(env, [controller], [[7]], record=[["disturbance_estimate", "energy"]])[0][0]
+
+
+PYTHON_SOURCE_CASES = [
+    (ENV_ID, "paper-step", FiniteTimeBackstepping, fly_seed_7, ("applied_input",)),
+    (FW_ID, "paper", ObserverBackstepping, fw_rollout,
+     ("applied_input", "attitude_estimate", "fault_estimate", "d1_estimate", "estimate")),
+    (SL_ID, "paper", sl.CFOAntiSwing, sl_rollout, ("applied_input", "estimate", "energy")),
+    (QD_ID, "flight", qd.PredictorUDE, fly_seed_7, ("applied_input",)),
+    *[(TR_ID, "paper", cls, fly_seed_7, ("applied_input", "tracking_error", "estimate")) for cls in TR_CONTROLLERS],
+]
+"""Each compiled expert: its env, a scenario, its class, how to fly an episode, what to compare."""
+
+
+@pytest.mark.parametrize("env_id, scenario, cls, fly, keys", PYTHON_SOURCE_CASES,
+                         ids=[f"{case[0].split('/')[1]}-{case[2].__name__}" for case in PYTHON_SOURCE_CASES])
+def test_the_python_source_of_each_expert_kernel_is_what_runs_without_numba(env_id, scenario, cls, fly, keys):
+    """``use_kernel = False`` (what UAVGYM_NUMBA=0 runs) flies the compiled expert's trajectory."""
+    out = []
+    for use_kernel in (True, False):
+        env = gym.make(env_id, scenario=scenario)
+        controller = cls(env.unwrapped.control_spec, 1)
+        controller.use_kernel = use_kernel
+        out.append(fly(env, controller))
+    assert out[0]["steps"] == out[1]["steps"] > 100 and "applied_input" in out[1]
+    for key in keys:
+        if key in out[1]:  # the 6-DOF rivals have no disturbance estimate
+            assert_close(out[0][key], out[1][key], key)
