@@ -38,8 +38,6 @@ import numpy as np
 POLICY_WEIGHTS = "policy.pth"
 """The entry of ``model.zip`` that holds the policy's parameters (SB3 writes it with ``torch.save``)."""
 
-ALGORITHM_NAMES = ("sac", "td3", "ppo")
-
 DEFAULT_NET_ARCH = {"ppo": [64, 64], "sac": [256, 256], "td3": [400, 300]}
 """The actor's hidden layers of SB3's ``MlpPolicy`` where ``policy_kwargs`` names no ``net_arch`` (SB3's
 defaults; tests/test_actor.py checks them against the policies SB3 builds)."""
@@ -57,9 +55,6 @@ ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
 
 _NET_ARCH_HEADS = {"sac": {"pi", "qf"}, "td3": {"pi", "qf"}, "ppo": {"pi", "vf"}}
 """The keys of a dict ``net_arch``: actor and critic(s) of each algorithm."""
-
-_INITIAL_ONLY = ("log_std_init", "ortho_init")
-"""``policy_kwargs`` keys that only set initial values, which the loaded tensors replace."""
 
 _STORAGES = {
     "DoubleStorage": "f8", "FloatStorage": "f4", "HalfStorage": "f2", "LongStorage": "i8", "IntStorage": "i4",

@@ -14,7 +14,7 @@ from stable_baselines3.common.policies import BasePolicy
 from agents.actor import POLICY_WEIGHTS, architecture, read_state
 from agents.algorithms import ALGORITHMS, policy_kwargs_for
 from agents.config import CONFIG_FILE, RunConfig, make_env
-from agents.controller import MODEL_FILE, run_files
+from agents.controller import run_files
 from agents.hyperparameters import activation_classes
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = activation_classes()
@@ -24,15 +24,11 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = activation_classes()
 def load_model(run_dir: str | Path) -> tuple[Any, RunConfig]:
     """The full SB3 model and config of a run directory (``model.zip`` + ``config.json``), for inspecting
     a run you trust (step count, hyperparameters): SB3's ``load`` unpickles ``model.zip``'s serialized
-    entries, which runs any code they name. Controllers are built with :func:`load_policy` instead.
+    entries, which runs any code they name. Controllers are built with :func:`agents.controller.load_actor` instead.
 
     :param run_dir: the run directory
     """
-    run_dir = Path(run_dir)
-    config = RunConfig.load(run_dir)
-    path = run_dir / MODEL_FILE
-    if not path.is_file():
-        raise FileNotFoundError(f"no {MODEL_FILE} in {run_dir}")
+    config, path = run_files(run_dir)
     model = ALGORITHMS[config.algo].load(path, device="cpu")
     return model, config
 
