@@ -9,7 +9,8 @@ job) and ``uavgym sweep --seeds 0 1 ... --no-progress`` (the same configuration,
 local Ray with all of this machine's cores), each timed from the command's start to its exit: Ray's start,
 the trials' process start-up, training, each trial's comparison table and the sweep's report are all in
 the sweep's time, as they are in what a user waits for. It prints both times, their ratio and the sweep's
-table (the mean and 95 % interval over the training seeds).
+table (the mean and 95 % interval over the training seeds), and then the floor the cores set: the same
+``train.py`` runs started at once as plain processes, without Ray.
 """
 
 from __future__ import annotations
@@ -29,17 +30,25 @@ TARGET_RATIO = 1.7
 """Issue 14: a sweep of 3 training seeds of the default run in at most 1.7x the wall time of one run."""
 
 
-def timed(command: list[str], log: Path) -> float:
-    """Run ``command`` from the repository root with its output in ``log``; its wall time in seconds.
+def timed(commands: list[list[str]], logs: list[Path]) -> float:
+    """Start ``commands`` together from the repository root, each with its output in its log; the wall time in
+    seconds until the last has exited.
 
-    :raises SystemExit: the command failed (its log's tail is printed)
+    :raises SystemExit: a command failed (its log's tail is printed)
     """
     start = time.perf_counter()
-    with log.open("w") as fh:
-        code = subprocess.run(command, cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT).returncode
+    handles = [log.open("w") for log in logs]
+    try:
+        procs = [subprocess.Popen(c, cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT) for c, fh in zip(commands, handles)]
+        codes = [proc.wait() for proc in procs]
+    finally:
+        for fh in handles:
+            fh.close()
     seconds = time.perf_counter() - start
-    if code != 0:
-        sys.exit(f"{' '.join(command[:3])} ... failed with exit status {code}:\n" + "\n".join(log.read_text().splitlines()[-15:]))
+    for command, log, code in zip(commands, logs, codes):
+        if code != 0:
+            sys.exit(f"{' '.join(command[:3])} ... failed with exit status {code}:\n"
+                     + "\n".join(log.read_text().splitlines()[-15:]))
     return seconds
 
 
@@ -64,19 +73,25 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--seeds must be >= 1")
     work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="uavgym-sweep-scaling-"))
     work.mkdir(parents=True, exist_ok=True)
-    one = timed([sys.executable, "train.py", "--seed", "0", "--no-progress", "--out", str(work / "single"), *extra],
-                work / "single.log")
+    def train(seed: int, out: str) -> list[str]:
+        return [sys.executable, "train.py", "--seed", str(seed), "--no-progress", "--out", str(work / out), *extra]
+
+    one = timed([train(0, "single")], [work / "single.log"])
     print(f"one run (python train.py --seed 0): {one:.1f} s")
     seeds = [str(s) for s in range(args.seeds)]
-    sweep = timed([uavgym_command(), "sweep", "--seeds", *seeds, "--no-progress", "--out", str(work / "sweep"), *extra],
-                  work / "sweep.log")
+    sweep = timed([[uavgym_command(), "sweep", "--seeds", *seeds, "--no-progress", "--out", str(work / "sweep"), *extra]],
+                  [work / "sweep.log"])
     ratio = sweep / one
     print(f"sweep of {args.seeds} seeds (uavgym sweep --seeds {' '.join(seeds)}): {sweep:.1f} s on {os.cpu_count()} cores")
     print(f"ratio: {ratio:.2f}x one run" + (f" (target <= {TARGET_RATIO}x for 3 seeds)" if args.seeds == 3 else ""))
+    floor = timed([train(s, "floor") for s in range(args.seeds)], [work / f"floor-{s}.log" for s in range(args.seeds)])
+    print(f"the same {args.seeds} train.py runs started at once, without Ray (the cores' floor): {floor:.1f} s, "
+          f"{floor / one:.2f}x one run")
     print((work / "sweep" / "sweep.md").read_text())
     if args.json:
-        Path(args.json).write_text(json.dumps({"cores": os.cpu_count(), "seeds": args.seeds, "extra": extra,
-                                               "one_run_s": one, "sweep_s": sweep, "ratio": ratio}, indent=2) + "\n")
+        figures = {"cores": os.cpu_count(), "seeds": args.seeds, "extra": extra, "one_run_s": one, "sweep_s": sweep,
+                   "ratio": ratio, "without_ray_s": floor, "without_ray_ratio": floor / one}
+        Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
     if not args.keep:
         shutil.rmtree(work)
     return 0
