@@ -71,7 +71,10 @@ def test_nominal_model_agrees_with_the_6dof_plant_on_random_states():
     gust, gust_rate = rng.normal(0.0, 5.0, (n, 3)), rng.normal(0.0, 3.0, (n, 3))
     xg = fw.derivatives(x, moment, gust, still, p, thrust=thrust)
     numeric = (fw.attitude(x + h * xg, gust + h * gust_rate) - fw.attitude(x - h * xg, gust - h * gust_rate)) / (2 * h)
-    va, _, _, ca, sa, cb, sb = fw.relative_wind(*x[:, 3:6].T, *gust.T)
+    va, alpha, beta, ca, sa, cb, sb = fw.relative_wind(*x[:, 3:6].T, *gust.T)
+    # the cosines and sines of the air data are those of its angles (computed as ratios, no trigonometric call)
+    np.testing.assert_allclose(np.stack([ca, sa, cb, sb]), [np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)],
+                               rtol=0, atol=1e-15)
     relative, relative_rate = x[:, 3:6] - gust, xg[:, 3:6] - gust_rate
     phi, theta = x[:, 6], x[:, 7]
     chain = np.stack(fw.wind_angle_rates(*relative.T, *relative_rate.T, va, ca, sa, cb, sb, np.sin(phi), np.cos(phi),

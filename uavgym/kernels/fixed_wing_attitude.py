@@ -65,13 +65,18 @@ def derivatives(x, E, out, i, args):
     (12,) under the forcing ``E`` (gust ``E[0:3]``, d2 ``E[3:6]``; :func:`effects_at`) into ``out`` (12,), in the
     form of :func:`uavgym.kernels.rk4.make_rk4`. ``args`` = ``(moment, P, K, Ji)``: the moment ``moment[i]``
     (3,), the airframe's :func:`~uavgym.plants.fixed_wing_attitude.aero_constants` /
-    :func:`~uavgym.plants.fixed_wing_attitude.throttle_constants`, ``Ji`` = J^-1."""
+    :func:`~uavgym.plants.fixed_wing_attitude.throttle_constants`, ``Ji`` = J^-1. Returns what it computed on
+    the way: the air data (:func:`~uavgym.plants.fixed_wing_attitude.relative_wind`: V_a, alpha, beta and their
+    cosines and sines) and (sin phi, cos phi, sin theta, cos theta)."""
     moment, P, K, Ji = args
-    va, alpha, beta, ca, sa, cb, sb = _relative_wind(x[3], x[4], x[5], E[0], E[1], E[2])
-    r = _rates(x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11], moment[i, 0], moment[i, 1], moment[i, 2],
+    phi, theta = x[6], x[7]
+    air = _relative_wind(x[3], x[4], x[5], E[0], E[1], E[2])
+    va, alpha, beta, ca, sa, cb, sb = air
+    r = _rates(x[3], x[4], x[5], phi, theta, x[8], x[9], x[10], x[11], moment[i, 0], moment[i, 1], moment[i, 2],
                E[3], E[4], E[5], va, alpha, beta, ca, sa, cb, sb, _throttle(va, K), _isa_density(-x[2]), P, Ji)
     for c in range(12):
         out[c] = r[c]
+    return air, (np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta))
 
 
 @_inline
@@ -176,11 +181,9 @@ def observe(x, i, t, reference, forcing_args, rhs_args, fault, fault_rate, fault
     effects_at(t, E, i, forcing_args)
     for k in range(3):
         out[i, 4 + k], out[i, 7 + k] = E[k], E[3 + k]
-    va, alpha, beta, ca, sa, cb, sb = _relative_wind(x[i, 3], x[i, 4], x[i, 5], E[0], E[1], E[2])
-    sf, cf, st, ct = np.sin(x[i, 6]), np.cos(x[i, 6]), np.sin(x[i, 7]), np.cos(x[i, 7])
+    (va, alpha, beta, ca, sa, cb, sb), (sf, cf, st, ct) = derivatives(x[i], E, xdot, i, rhs_args)
     mu, _ = _wind_axis_angles(ca, sa, cb, sb, sf, cf, st, ct)
     out[i, 0], out[i, 1], out[i, 2], out[i, 3] = alpha, beta, mu, va
-    derivatives(x[i], E, xdot, i, rhs_args)
     gu, gv, gw = gust_rate(t, i, gust, duration)
     chi1_dot = _wind_angle_rates(x[i, 3] - E[0], x[i, 4] - E[1], x[i, 5] - E[2], xdot[3] - gu, xdot[4] - gv,
                                  xdot[5] - gw, va, ca, sa, cb, sb, sf, cf, st, ct, xdot[6], xdot[7])

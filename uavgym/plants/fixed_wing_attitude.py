@@ -189,13 +189,15 @@ def relative_wind(u: np.ndarray, v: np.ndarray, w: np.ndarray, gust_u: np.ndarra
                   gust_w: np.ndarray) -> tuple[np.ndarray, ...]:
     """(V_a, alpha, beta, cos alpha, sin alpha, cos beta, sin beta) of the air-relative velocity
     [u_r, v_r, w_r] = [u, v, w] - w_gust (module docstring; Beard & McLain eq. 4.9): V_a = |.|,
-    alpha = atan2(w_r, u_r), beta = asin(v_r / V_a), the cosines and sines computed once for every function
-    that takes them. Elementwise."""
+    alpha = atan2(w_r, u_r), beta = asin(v_r / V_a), and the cosines and sines every function that takes them
+    reads, as the ratios they equal (no trigonometric call): with h = sqrt(u_r^2 + w_r^2) = V_a cos(beta),
+    cos alpha = u_r / h, sin alpha = w_r / h, cos beta = h / V_a, sin beta = v_r / V_a. Elementwise."""
     ur, vr, wr = u - gust_u, v - gust_v, w - gust_w
     va = np.sqrt(ur * ur + vr * vr + wr * wr)
+    h = np.sqrt(ur * ur + wr * wr)
     alpha = np.arctan2(wr, ur)
     beta = np.arcsin(np.minimum(np.maximum(vr / va, -1.0), 1.0))
-    return va, alpha, beta, np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
+    return va, alpha, beta, ur / h, wr / h, h / va, vr / va
 
 
 def wind_axis_angles(ca: np.ndarray, sa: np.ndarray, cb: np.ndarray, sb: np.ndarray, sf: np.ndarray,
