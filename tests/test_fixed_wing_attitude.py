@@ -283,19 +283,24 @@ def test_the_batch_is_a_plant_batch_with_its_effects_in_draw_order_and_the_gener
 
 def test_kept_rows_after_a_partial_reset_are_the_rows_observed_anew():
     """The truth and measurement the batch keeps from its last step, with the reset copies observed again,
-    are bit for bit those of every copy observed anew."""
+    are bit for bit those of every copy observed anew; the last step's info is left as it was."""
+    from uavgym.envs.fixed_wing_attitude import MEASUREMENT_COLUMNS
+
     noisy = dataclasses.replace(SCENARIOS["randomized"], measurement_noise=(1e-3,) * 6)
     envs = gym.make_vec(ENV_ID, num_envs=5, vectorization_mode="vector_entry_point", scenario=noisy)
     envs.reset(seed=4)
     batch, rng = envs.unwrapped.batch, np.random.default_rng(1)
     for k in range(12):
-        envs.step(rng.uniform(-1, 1, (5, 3)).astype(np.float32))
+        _, _, _, _, info = envs.step(rng.uniform(-1, 1, (5, 3)).astype(np.float32))
+        stepped = {key: info[key].copy() for key in ("d1", "reference", "chi1")}
         if k in (4, 5, 9):  # twice in a row, then once
             envs.reset(options={"reset_mask": np.array([k != 9, False, True, False, k == 5])})
+            for key, value in stepped.items():
+                assert info[key].tobytes() == value.tobytes(), (k, key)
         some = np.array([4, 0, 2])  # reset and kept copies, out of order
         kept, kept_y, kept_some = batch.truth(), batch.measurement().y, batch.truth(some)
-        batch._observed_key = None  # forget the kept rows
-        fresh, fresh_y = batch.truth(), batch.measurement().y
+        rows = batch._observe(slice(None))  # every copy observed anew
+        fresh, fresh_y = batch._truth_of(batch.t.copy(), batch.x.copy(), rows), rows[:, MEASUREMENT_COLUMNS]
         assert kept_y.tobytes() == fresh_y.tobytes(), k
         for key in kept:
             assert kept[key].tobytes() == fresh[key].tobytes(), (k, key)

@@ -6,6 +6,7 @@ of the step the base writes once (saturation, envelope, bookkeeping, reward, eff
 from __future__ import annotations
 
 import dataclasses
+import importlib
 from dataclasses import dataclass
 
 import gymnasium as gym
@@ -13,11 +14,14 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from uavgym.control import ControlSpec, Measurement
+from uavgym import perturbations
+from uavgym.control import ControlSpec, Measurement, resolve
 from uavgym.effects.disturbances import StepDisturbance, StepDisturbanceState
 from uavgym.effects.noise import MeasurementNoiseState
 from uavgym.envs.base import BatchEnv
+from uavgym.envs import batch as batch_module
 from uavgym.envs.batch import NON_FINITE, BatchStep, PlantBatch
+from uavgym.manifest import PLANTS
 from uavgym.render import Scene
 from uavgym.rewards import TrackingReward
 from uavgym.vector import vector_env_class
@@ -179,3 +183,48 @@ def test_the_push_acts_from_its_instant_and_noise_only_reaches_the_measurement()
             assert pushed.x.tobytes() == quiet.x.tobytes()
     assert pushed.x[0, 1] > 0 and noisy.x.tobytes() == quiet.x.tobytes()
     assert noisy.measurement().y[0, 0] != noisy.x[0, 0] and not noisy.keeps_observation
+
+
+def _scenarios_of_the_time_alone():
+    """(batch type, scenario) of every plant whose batch takes the base's :meth:`PlantBatch.reference_rows`, for
+    every scenario of it and every held-out perturbation of those (uavgym.perturbations)."""
+    for spec in PLANTS:
+        batch_type = resolve(spec.env).batch_type
+        if batch_type.reference_rows is not PlantBatch.reference_rows:
+            continue  # a reference of its own (per-copy parameters)
+        for scenario in importlib.import_module(spec.scenarios).SCENARIOS.values():
+            yield pytest.param(batch_type, scenario, id=f"{spec.name}-{scenario.name}")
+            for name in perturbations.PERTURBATIONS:
+                try:
+                    perturbed = perturbations.perturb(scenario, name)
+                except ValueError:  # fast-disturbance of a scenario without a disturbance
+                    continue
+                yield pytest.param(batch_type, perturbed, id=f"{spec.name}-{perturbed.name}")
+
+
+@pytest.mark.parametrize(("batch_type", "scenario"), list(_scenarios_of_the_time_alone()))
+def test_the_reference_table_is_the_reference_at_each_steps_time(batch_type, scenario):
+    """The base's reference: the table of an episode's steps is, bit for bit, the scenario's reference evaluated
+    at each step's time alone; a copy's reference is its step's row, and past the table the reference at t."""
+    steps = np.arange(scenario.num_steps + 1)
+    alone = np.stack([scenario.reference(np.array([k * scenario.control_period]))[0] for k in steps])
+    batch = batch_type(scenario, 3)
+    assert batch.reference_table.tobytes() == alone.tobytes()
+    batch.step_count = np.array([scenario.num_steps, 0, 7])
+    batch.t = batch.step_count * batch.dt
+    assert batch.reference_rows(slice(None)).tobytes() == alone[batch.step_count].tobytes()
+    assert batch.reference_rows(np.array([2, 0])).tobytes() == alone[[7, scenario.num_steps]].tobytes()
+    batch.step_count[1] = scenario.num_steps + 5  # a step past the table
+    batch.t = batch.step_count * batch.dt
+    assert batch.reference_rows(slice(None)).tobytes() == scenario.reference(batch.t).tobytes()
+
+
+def test_the_reference_table_stops_at_its_cap(monkeypatch):
+    monkeypatch.setattr(batch_module, "REFERENCE_TABLE_MAX_STEPS", 4)
+    spec = next(p for p in PLANTS if p.name == "slung_load")
+    batch = resolve(spec.env).batch_type(importlib.import_module(spec.scenarios).SCENARIOS["track"], 2)
+    assert batch.reference_table.shape[0] == 5
+    batch.step_count = np.array([4, 9])
+    batch.t = batch.step_count * batch.dt
+    assert batch.reference_rows(slice(None)).tobytes() == batch.scenario.reference(batch.t).tobytes()
+    assert batch.reference_rows(np.array([0])).tobytes() == batch.reference_table[[4]].tobytes()

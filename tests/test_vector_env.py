@@ -417,16 +417,6 @@ def test_compiled_step_matches_its_python_source_when_the_state_diverges():
         assert np.all(np.isfinite(obs))
 
 
-def test_reference_table_is_the_reference_evaluated_step_by_step():
-    from uavgym.envs.quadrotor_attitude import QuadrotorAttitudeBatch
-
-    for scenario in SCENARIOS.values():
-        batch = QuadrotorAttitudeBatch(scenario, 1, TrackingReward())
-        steps = np.arange(scenario.num_steps + 1)
-        direct = np.stack([scenario.reference(np.array([k * scenario.control_period]))[0] for k in steps])
-        assert batch._reference_table.tobytes() == direct.tobytes(), scenario.name
-
-
 @pytest.mark.parametrize("scenario", ["paper", "paper-step", "nominal"])
 def test_fixed_start_shortcut_sets_what_the_per_copy_draws_set(scenario):
     from uavgym.envs.quadrotor_attitude import QuadrotorAttitudeBatch

@@ -13,8 +13,9 @@ once too. A plant fills in hooks:
   with RK4 under zero-order hold, :mod:`uavgym.integrators`, and applies :attr:`PlantBatch.envelope`), or a
   whole compiled :meth:`PlantBatch.period` (the plant's kernel in ``uavgym/kernels``: the same steps, one copy
   at a time);
-- :meth:`PlantBatch.reference_rows` (the reference and two derivatives), :meth:`PlantBatch.output` (the
-  exact measured outputs: the state, or a delayed one), :meth:`PlantBatch.observation`,
+- :meth:`PlantBatch.reference_rows` (the reference and two derivatives; by default the scenario's reference of
+  the time alone, from a table of every step), :meth:`PlantBatch.output` (the exact measured outputs: the
+  state, or a delayed one), :meth:`PlantBatch.observation`,
   :meth:`PlantBatch.truth` (the info of the state; its ``tracking_error`` is what the reward scores unless
   :meth:`PlantBatch.scored_error` says otherwise);
 - the class attributes :attr:`PlantBatch.termination_reasons` and :attr:`PlantBatch.default_reward`.
@@ -26,7 +27,9 @@ The env (:class:`uavgym.envs.base.BatchEnv`) is the batch for one copy; the vect
 
 from __future__ import annotations
 
+import contextlib
 from abc import ABC, abstractmethod
+from functools import cached_property
 from typing import Any, Callable, ClassVar, Mapping, NamedTuple, Sequence
 
 import numpy as np
@@ -42,6 +45,10 @@ from uavgym.rewards import TrackingReward
 
 NON_FINITE = 1
 """The termination code of a state that is no longer finite (the simulation diverged); every plant's."""
+
+REFERENCE_TABLE_MAX_STEPS = 100_000
+"""The default :meth:`PlantBatch.reference_rows` keeps the reference of at most this many steps of an episode
+in a table (at most ~10 MB for 4 channels)."""
 
 
 class BatchStep(NamedTuple):
@@ -139,11 +146,14 @@ class PlantBatch(KeptObservation, ABC):
         self._draws_nothing: bool | None = None
         self._reset_reference: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (t, rows, reference)
         self._fixed_draw: tuple[tuple[str, np.ndarray], ...] = ()  # (name, the one draw's value) per drawn array
+        #: the batch's effects in their draw order (reset in this order, advanced once per step): those
+        #: :meth:`setup` sets, else :attr:`disturbance` and :attr:`noise`
+        self.effects: tuple[Effect, ...] = ()
         self.setup()
         self.last_input = np.tile(self.input_rest, (n, 1))
         self.keeps_observation = self.noise is None
-        #: the batch's effects in their draw order (reset in this order, advanced once per step)
-        self.effects: tuple[Effect, ...] = tuple(e for e in (self.disturbance, self.noise) if e is not None)
+        if not self.effects:
+            self.effects = tuple(e for e in (self.disturbance, self.noise) if e is not None)
 
     @property
     def params(self) -> Any:
@@ -159,7 +169,8 @@ class PlantBatch(KeptObservation, ABC):
 
     @abstractmethod
     def setup(self) -> None:
-        """Per-copy parameter arrays and the scenario's effects (:attr:`disturbance`, :attr:`noise`)."""
+        """Per-copy parameter arrays and the scenario's effects (:attr:`disturbance`, :attr:`noise`; a plant
+        with other effects sets :attr:`effects` too, all of them in their draw order)."""
 
     @abstractmethod
     def draw_copy(self, rng: np.random.Generator, row: int) -> None:
@@ -216,9 +227,24 @@ class PlantBatch(KeptObservation, ABC):
                 code = np.where((code == 0) & (np.abs(x[:, columns]) > bound).any(axis=1), 2 + j, code)
         return code
 
-    @abstractmethod
     def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
-        """The reference and its first two derivatives (n, 3, k) of copies ``rows`` at their current time."""
+        """The reference and its first two derivatives (n, 3, k) of copies ``rows`` at their current time.
+
+        By default the scenario's reference, a function of the time alone, ``scenario.reference(t)``: looked
+        up in :attr:`reference_table` by step count (t = step_count * dt, the table's k * dt: the same
+        products, so the same bits), evaluated at ``t`` for a step past the table. A plant whose reference
+        differs between copies overrides it."""
+        try:
+            return self.reference_table[self.step_count[rows]]
+        except IndexError:  # a step past the table: a longer episode than the scenario's, or than the cap
+            return self.scenario.reference(self.t[rows])
+
+    @cached_property
+    def reference_table(self) -> np.ndarray:
+        """``scenario.reference(k * dt)`` of the steps k = 0, 1, ... of an episode (the scenario's ``num_steps``
+        + 1 of them, at most :data:`REFERENCE_TABLE_MAX_STEPS`), (K, 3, k): made on first use."""
+        steps = np.arange(min(self.scenario.num_steps, REFERENCE_TABLE_MAX_STEPS) + 1)
+        return self.scenario.reference(steps * self.dt)
 
     def output(self, rows: np.ndarray | slice) -> np.ndarray:
         """The exact measured outputs (n, n_y) of copies ``rows`` now (a new array): the state by default."""
@@ -236,17 +262,26 @@ class PlantBatch(KeptObservation, ABC):
     def truth(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Hidden truth now (of copies ``rows`` only, if given), fresh arrays; ``tracking_error`` is scored."""
 
+    def after_reset(self, rows: np.ndarray) -> None:
+        """Called by :meth:`reset` once copies ``rows`` have their new state, time, last input and effects (and
+        the kept reference is theirs), before their kept observation is made again from :meth:`output`: a plant
+        that keeps something of the current state makes the reset copies' anew here. Nothing by default."""
+
     # ------------------------------------------------------------------ written once
 
     def run_kernel(self, kernel: Callable[..., None], per_copy: tuple[np.ndarray, ...], shared: tuple) -> None:
-        """``kernel(*per_copy, *shared)``, compiled (or its Python source when :attr:`use_kernel` is False),
-        split by copies over :attr:`threads` threads for large batches (``per_copy``: arrays (N, ...), inputs
-        and outputs; a kernel treats each copy on its own, so the result does not depend on the split)."""
-        run = kernel if self.use_kernel else python_of(kernel)
-        if self.threads == 1:
-            run(*per_copy, *shared)
-            return
-        kernels.for_row_chunks(lambda r: run(*(a[r] for a in per_copy), *shared), self.num_envs, self.threads)
+        """``kernel(*per_copy, *shared)``, compiled (or its Python source when :attr:`use_kernel` is False or
+        kernels are off, with numpy's floating-point warnings off: a diverging copy gives inf and nan there,
+        silently, as it does compiled), split by copies over :attr:`threads` threads for large batches
+        (``per_copy``: arrays (n, ...) of the same copies, inputs and outputs; a kernel treats each copy on its
+        own, so the result does not depend on the split)."""
+        compiled = self.use_kernel and kernels.enabled()
+        run = kernel if compiled else python_of(kernel)
+        with contextlib.nullcontext() if compiled else np.errstate(all="ignore"):
+            if self.threads == 1:
+                run(*per_copy, *shared)
+                return
+            kernels.for_row_chunks(lambda r: run(*(a[r] for a in per_copy), *shared), len(per_copy[0]), self.threads)
 
     def reference(self, rows: np.ndarray | None = None) -> np.ndarray:
         """The reference of every copy now, (N, 3, k), evaluated once per step; of copies ``rows`` only if given
@@ -296,13 +331,14 @@ class PlantBatch(KeptObservation, ABC):
             self._reset_reference = (self.t, rows.copy(), reference)
             if self._reference_key is self.t:
                 self._reference_now[rows] = reference
-            if self._obs_key is self.t:
-                self._obs_now = self._obs_now.copy()  # the last step returned the old array
-                exact = Measurement(
-                    t=self.t[rows], y=self.output(rows), reference=reference, last_input=self.last_input[rows],
-                    first=self.first[rows],
-                )
-                self._obs_now[rows] = self.observation(exact)
+        self.after_reset(rows)
+        if self._obs_key is self.t:
+            self._obs_now = self._obs_now.copy()  # the last step returned the old array
+            exact = Measurement(
+                t=self.t[rows], y=self.output(rows), reference=self._reset_reference[2],
+                last_input=self.last_input[rows], first=self.first[rows],
+            )
+            self._obs_now[rows] = self.observation(exact)
 
     def step(self, command: np.ndarray) -> BatchStep:
         """One control period of every copy for physical input commands (N, m)."""

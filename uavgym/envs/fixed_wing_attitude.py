@@ -3,12 +3,11 @@ input/output saturation (paper 001)."""
 
 from __future__ import annotations
 
-import contextlib
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
-from uavgym import kernels, metrics
+from uavgym import metrics
 from uavgym.control import ControlSpec, Measurement
 from uavgym.effects.disturbances import SinusoidalDisturbanceState, StepDisturbanceState, SummedDisturbanceState
 from uavgym.effects.faults import ErfSensorFaultState
@@ -43,8 +42,18 @@ FINE_SCALE = np.asarray(EXPERT_ERROR)
 ENVELOPE = np.array([plant.MAX_AERO_ANGLE, plant.MIN_AIRSPEED, plant.MAX_RATE, plant.MAX_BANK])
 """The flight envelope the termination codes 2-5 check (:data:`TERMINATION_REASONS`)."""
 
-_AS_COMPILED = contextlib.nullcontext()
-"""The floating-point warnings of a compiled kernel: none (numba does not raise numpy's)."""
+TRUTH_COLUMNS = {
+    "chi1": slice(0, 3), "output": slice(0, 3), "airspeed": 3, "gust": slice(4, 7), "disturbance": slice(7, 10),
+    "fault": slice(10, 13), "measured_attitude": slice(13, 16), "d1": slice(16, 19), "d2": slice(19, 22),
+    "tracking_error": slice(31, 34), "reference": slice(34, 37),
+}
+"""The truth entries that are columns of a copy's kernel row (the row of
+:data:`~uavgym.kernels.fixed_wing_attitude.TRUTH_SIZE` entries :func:`uavgym.kernels.fixed_wing_attitude.observe`
+writes): name -> columns."""
+MEASUREMENT_COLUMNS = slice(22, 28)
+"""The measurement y = [sat1(chi1 + n1 + s), p + n2] in the kernel row."""
+AT_LIMIT_COLUMNS = slice(28, 31)
+"""1.0 where the measured attitude chi1 + s is at its output limit, else 0.0, in the kernel row."""
 
 TERMINATION_REASONS = {
     1: "non-finite state (the simulation diverged)",
@@ -84,11 +93,6 @@ class FixedWingAttitudeBatch(PlantBatch):
     state_size = 12
     disturbance_channels = 3
 
-    def __init__(self, scenario: FixedWingScenario, num_envs: int = 1, reward: TrackingReward | None = None) -> None:
-        super().__init__(scenario, num_envs, reward)
-        self.effects = tuple(e for e in (self.gust, self.turbulence, self.disturbance, self.fault, self.sensor_noise)
-                             if e is not None)
-
     @property
     def params(self) -> FixedWingParams:
         """The airframe as simulated (:meth:`~uavgym.scenarios.fixed_wing_attitude.FixedWingScenario.simulated_params`);
@@ -120,6 +124,8 @@ class FixedWingAttitudeBatch(PlantBatch):
         self.fault = ErfSensorFaultState(sc.fault, n) if sc.fault is not None else None
         self.sensor_noise = (MeasurementNoiseState(sc.measurement_noise, n) if sc.measurement_noise is not None
                              else None)
+        self.effects = tuple(e for e in (self.gust, self.turbulence, self.disturbance, self.fault, self.sensor_noise)
+                             if e is not None)
         # the step's functions (:mod:`uavgym.kernels.fixed_wing_attitude`; importing it imports numba, so not at the
         # import of this module) and their per-copy arrays and constants (zeros for an effect the scenario lacks)
         from uavgym.kernels import fixed_wing_attitude as kernel
@@ -155,16 +161,10 @@ class FixedWingAttitudeBatch(PlantBatch):
         self._observe_constants = (*effects, *airframes, dryden_filter[2])
         self._step_constants = (self.input_half, *effects, *airframes, self.spec.input_low, self.spec.input_high,
                                 OBS_SCALE, FINE_SCALE, ENVELOPE, dryden_filter, self.dt, self.substeps)
-        # the reference depends on the time alone and t = step_count * dt: every step of an episode is
-        # evaluated once, here, and looked up by step count
-        self._reference_table = sc.reference(np.arange(sc.num_steps + 1) * self.dt)
-        # the kernel's rows (truth and measurement) of the state the last step left, valid while ``t`` is the
-        # array they belong to (never written: the step's info holds views of them), and those of the copies
-        # reset since then (sorted copies, their rows), observed again when next asked for
-        self._observed_now: np.ndarray | None = None
-        self._observed_key: np.ndarray | None = None
-        self._reset_since: np.ndarray | None = None
-        self._fresh: tuple[np.ndarray, np.ndarray] | None = None
+        # the kernel row (truth and measurement, :meth:`_observe`) of every copy's current state: the step's, with
+        # the copies reset since made anew (:meth:`after_reset`); never written in place (a step's info holds
+        # views of it)
+        self._rows = np.full((n, kernel.TRUTH_SIZE), np.nan)
 
     def draw_copy(self, rng: np.random.Generator, row: int) -> None:
         """The initial attitude chi1(0) (the scenario's spread), chi2(0) = 0, at the trim airspeed and altitude."""
@@ -172,24 +172,13 @@ class FixedWingAttitudeBatch(PlantBatch):
         chi0 = self.scenario.sample_initial_attitude(rng)[:, None]
         self.x[row] = plant.state_from_wind_angles(chi0[0], chi0[1], chi0[2], p.trim_airspeed, p.trim_altitude)[0]
 
-    def reset(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        """:meth:`PlantBatch.reset`; the kernel rows of copies ``rows`` are computed again when asked for."""
-        rows = np.asarray(rows, dtype=int)
-        if rows.size == self.num_envs:
-            self._observed_key = None  # every copy anew
-        elif rows.size:
-            self._reset_since = np.unique(rows) if self._reset_since is None else np.union1d(self._reset_since, rows)
-            self._fresh = None
-        super().reset(rngs, rows)
+    def after_reset(self, rows: np.ndarray) -> None:
+        """The kernel rows of the reset copies ``rows``, observed anew (in a new array: the last step's info
+        holds views of the old one)."""
+        self._rows = self._rows.copy()
+        self._rows[rows] = self._observe(rows)
 
     # ---------------------------------------------------------------- what is known
-
-    def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
-        """chi1d and its first two derivatives (n, 3, 3) of copies ``rows``, from the table when they fit it."""
-        try:
-            return self._reference_table[self.step_count[rows]]
-        except IndexError:  # an episode longer than the scenario's duration
-            return self.scenario.reference(self.t[rows])
 
     def _observe(self, rows: np.ndarray | slice) -> np.ndarray:
         """:func:`uavgym.kernels.fixed_wing_attitude.observe` of copies ``rows`` now, (n, TRUTH_SIZE)."""
@@ -200,35 +189,12 @@ class FixedWingAttitudeBatch(PlantBatch):
         out = np.empty((self.t[rows].shape[0], self._kernel.TRUTH_SIZE))
         arrays = (self.x, self.last_input, self.t, self.reference(), *dryden, c["gust"], self._sines, c["steps"],
                   c["fault"])
-        with self._quiet():
-            self._kernel.observe_batch(*(a[rows] for a in arrays), noise, out, *self._observe_constants)
-        return out
-
-    def _kernel_rows(self, rows: np.ndarray | slice, columns: slice = slice(None)) -> np.ndarray:
-        """The kernel's rows (:meth:`_observe`; their ``columns``) of copies ``rows`` now, a new array: those the
-        last step left, with the copies reset since then observed again (once, kept until the next step)."""
-        every = isinstance(rows, slice)
-        if every and rows != slice(None):
-            rows, every = np.arange(self.num_envs)[rows], False
-        if self._observed_key is not self.t:
-            self._observed_now, self._observed_key, self._reset_since = self._observe(slice(None)), self.t, None
-        out = self._observed_now[:, columns].copy() if every else self._observed_now[rows, columns]
-        if self._reset_since is None:
-            return out
-        if self._fresh is None:
-            self._fresh = (self._reset_since, self._observe(self._reset_since))
-        reset, fresh = self._fresh
-        if every:
-            out[reset] = fresh[:, columns]
-            return out
-        at = np.minimum(np.searchsorted(reset, rows), reset.size - 1)
-        hit = reset[at] == rows
-        out[hit] = fresh[at[hit], columns]
+        self.run_kernel(self._kernel.observe_batch, (*(a[rows] for a in arrays), noise, out), self._observe_constants)
         return out
 
     def output(self, rows: np.ndarray | slice) -> np.ndarray:
         """y = [sat1(chi1 + n1 + s), p + n2] (n, 6) of copies ``rows`` now (class docstring), noise included."""
-        return self._kernel_rows(rows, slice(22, 28))
+        return self._rows[rows, MEASUREMENT_COLUMNS].copy()
 
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, 18) from a measurement only (see the env docstring;
@@ -251,32 +217,16 @@ class FixedWingAttitudeBatch(PlantBatch):
         gamma = 0; u the input held now), chi1_dot along the plant's x_dot by the chain rule
         (:func:`uavgym.plants.fixed_wing_attitude.wind_angle_rates`, :func:`uavgym.kernels.fixed_wing_attitude.observe`).
         """
-        if rows is None:
-            return self._truth_of(self.t.copy(), self.x.copy(), self._kernel_rows(slice(None)))
-        rows = np.asarray(rows, dtype=int)
-        return self._truth_of(self.t[rows], self.x[rows], self._kernel_rows(rows))
+        r = slice(None) if rows is None else np.asarray(rows, dtype=int)
+        return self._truth_of(self.t[r].copy(), self.x[r].copy(), self._rows[r].copy())
 
     @staticmethod
     def _truth_of(t: np.ndarray, x: np.ndarray, row: np.ndarray) -> dict[str, np.ndarray]:
         """The truth dict of times ``t`` (n,), states ``x`` (n, 12) and the kernel's rows ``row`` (n, TRUTH_SIZE),
-        arrays it takes over (its entries are views of them)."""
-        chi1 = row[:, 0:3]
-        return {
-            "time": t,
-            "state": x,
-            "chi1": chi1,
-            "chi2": x[:, 9:12],
-            "output": chi1,
-            "reference": row[:, 34:37],
-            "tracking_error": row[:, 31:34],
-            "airspeed": row[:, 3],
-            "gust": row[:, 4:7],
-            "fault": row[:, 10:13],
-            "measured_attitude": row[:, 13:16],
-            "d1": row[:, 16:19],
-            "d2": row[:, 19:22],
-            "disturbance": row[:, 7:10],
-        }
+        arrays it takes over (its entries are views of them): the columns :data:`TRUTH_COLUMNS` of the rows."""
+        truth = {"time": t, "state": x, "chi2": x[:, 9:12]}
+        truth.update((name, row[:, columns]) for name, columns in TRUTH_COLUMNS.items())
+        return truth
 
     # ---------------------------------------------------------------- one control period
 
@@ -295,21 +245,15 @@ class FixedWingAttitudeBatch(PlantBatch):
         code, row = np.empty(n, dtype=np.int64), np.empty((n, self._kernel.TRUTH_SIZE))
         obs = np.empty((n, OBS_SIZE), dtype=np.float32)
         noise = self.sensor_noise.at(self.step_count) if self.sensor_noise is not None else self._no_noise
-        with self._quiet():
-            self.run_kernel(
-                self._kernel.step,
-                (self.x, command, t0, self.t, c["gust"], self._sines, c["steps"], *dryden[:3], c["fault"], noise,
-                 reference, x_new, applied, sat_mask, code, dryden[3], row, obs),
-                self._step_constants,
-            )
-        self._observed_now, self._observed_key, self._reset_since = row, self.t, None
+        self.run_kernel(
+            self._kernel.step,
+            (self.x, command, t0, self.t, c["gust"], self._sines, c["steps"], *dryden[:3], c["fault"], noise,
+             reference, x_new, applied, sat_mask, code, dryden[3], row, obs),
+            self._step_constants,
+        )
+        self._rows = row
         info = self._truth_of(self.t.copy(), x_new.copy(), row)
-        return Period(x_new, applied, sat_mask, code, info, obs, {"output_saturated": row[:, 28:31] > 0.5})
-
-    def _quiet(self) -> contextlib.AbstractContextManager:
-        """numpy's floating-point warnings off where the kernels run as Python: a diverging copy gives inf and
-        nan there, as it does compiled."""
-        return _AS_COMPILED if self.use_kernel and kernels.enabled() else np.errstate(all="ignore")
+        return Period(x_new, applied, sat_mask, code, info, obs, {"output_saturated": row[:, AT_LIMIT_COLUMNS] > 0.5})
 
 
 class FixedWingAttitudeEnv(BatchEnv):

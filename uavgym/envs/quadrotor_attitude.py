@@ -38,9 +38,6 @@ DEFAULT_REWARD = TrackingReward(error_scale=EXPERT_ERROR)
 """The attitude env's reward weights (:mod:`uavgym.rewards`; scale :data:`EXPERT_ERROR`, other weights the
 defaults)."""
 
-REFERENCE_TABLE_MAX_STEPS = 100_000
-"""Episodes up to this many steps keep the reference of every step in a table (at most ~7 MB)."""
-
 TERMINATION_REASONS = {
     1: "non-finite state (the simulation diverged)",
     2: f"attitude beyond |phi|, |theta| <= {plant.MAX_TILT} rad",
@@ -83,11 +80,6 @@ class QuadrotorAttitudeBatch(PlantBatch):
         self._step = next((p for p in parts if isinstance(p, StepDisturbanceState)), None)
         if self._sinusoid is not None and self._sinusoid.spec.channels != 3:
             raise ValueError(f"the attitude disturbance must have 3 channels (N m), got {self._sinusoid.spec.channels}")
-        # Performance internal (it changes no result): the reference depends on the time alone and
-        # t = step_count * dt, so an episode's references are evaluated once, here, and looked up by step count.
-        self._reference_table = (
-            sc.reference(np.arange(sc.num_steps + 1) * self.dt) if sc.num_steps < REFERENCE_TABLE_MAX_STEPS else None
-        )
         self._obs_scale = np.repeat([OBS_ANGLE, OBS_RATE, OBS_ANGLE, OBS_RATE, OBS_ERROR, sc.plant.torque_limit], 3)
         self._fine_scale = np.asarray(EXPERT_ERROR)
         # what the kernel reads besides the copies' arrays (the placeholders for an absent part are not read)
@@ -102,13 +94,6 @@ class QuadrotorAttitudeBatch(PlantBatch):
         """The initial state, then the inertia factor (the disturbance and noise draw after these)."""
         self.x[row] = self.scenario.sample_initial_state(rng)
         self.J[row] = self.scenario.plant.J * self.scenario.sample_inertia_scale(rng)
-
-    def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
-        """Theta_d and its first two derivatives (n, 3, 3), from the table when the episode fits it."""
-        table, k = self._reference_table, self.step_count[rows]
-        if table is not None and (k.size == 1 and k[0] < table.shape[0] or k.max(initial=0) < table.shape[0]):
-            return table[k]
-        return self.scenario.reference(self.t[rows])
 
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, 21) built from a measurement (see the env docstring)."""

@@ -111,10 +111,6 @@ class QuadrotorDelayBatch(PlantBatch):
         w = np.zeros((t.shape[0], self.scenario.channels))
         return w if self.disturbance is None else w + self.disturbance.value(t, rows)
 
-    def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
-        """r and its first two derivatives, (n, 3, m)."""
-        return self.scenario.reference(self.t[rows])
-
     def output(self, rows: np.ndarray | slice) -> np.ndarray:
         """The state measured h2 late, y(t) = x(t - h2) (1)."""
         return self.y[rows].copy()

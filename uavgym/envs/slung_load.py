@@ -106,10 +106,6 @@ class SlungLoadBatch(PlantBatch):
         measurement noise draw after these."""
         self.x[row], self.load_mass[row], self.cable_length[row] = self.scenario.sample_start(rng)
 
-    def reference_rows(self, rows: np.ndarray | slice) -> np.ndarray:
-        """p_Qd and its first two derivatives (n, 3, 3)."""
-        return self.scenario.reference(self.t[rows])
-
     def observation(self, m: Measurement) -> np.ndarray:
         """Normalised flat observation (N, 24) built from a measurement (see the env docstring)."""
         ref = m.reference
