@@ -17,7 +17,8 @@ once too. A plant fills in hooks:
   the time alone, from a table of every step), :meth:`PlantBatch.output` (the exact measured outputs: the
   state, or a delayed one), :meth:`PlantBatch.observation`,
   :meth:`PlantBatch.truth` (the info of the state; its ``tracking_error`` is what the reward scores unless
-  :meth:`PlantBatch.scored_error` says otherwise);
+  :meth:`PlantBatch.scored_error` says otherwise), and, for a plant that keeps something of the current
+  state, :meth:`PlantBatch.after_reset`;
 - the class attributes :attr:`PlantBatch.termination_reasons` and :attr:`PlantBatch.default_reward`.
 
 The env (:class:`uavgym.envs.base.BatchEnv`) is the batch for one copy; the vector env
@@ -235,7 +236,7 @@ class PlantBatch(KeptObservation, ABC):
         products, so the same bits), evaluated at ``t`` for a step past the table. A plant whose reference
         differs between copies overrides it."""
         try:
-            return self.reference_table[self.step_count[rows]]
+            return np.take(self.reference_table, self.step_count[rows], axis=0)  # (a third of table[k]'s time)
         except IndexError:  # a step past the table: a longer episode than the scenario's, or than the cap
             return self.scenario.reference(self.t[rows])
 
