@@ -228,3 +228,34 @@ def test_the_reference_table_stops_at_its_cap(monkeypatch):
     batch.t = batch.step_count * batch.dt
     assert batch.reference_rows(slice(None)).tobytes() == batch.scenario.reference(batch.t).tobytes()
     assert batch.reference_rows(np.array([0])).tobytes() == batch.reference_table[[4]].tobytes()
+
+
+_DIVERGING_AS_PYTHON = """
+import importlib, sys, warnings
+import numpy as np
+sys.path.insert(0, {root!r})
+from uavgym import kernels
+from uavgym.control import resolve
+from uavgym.manifest import PLANTS
+assert not kernels.enabled()
+warnings.simplefilter("error")  # a floating-point warning of numpy fails the run
+for spec in PLANTS:
+    if spec.name in {names!r}:
+        batch = resolve(spec.env).batch_type(next(iter(importlib.import_module(spec.scenarios).SCENARIOS.values())), 2)
+        batch.reset([np.random.default_rng(0), np.random.default_rng(1)], [0, 1])
+        batch.x[:] = [[1e300], [1e200]]
+        assert batch.step(np.tile(batch.input_center, (2, 1))).code.tolist() == [1, 1], spec.name
+"""
+
+
+def test_a_kernel_run_as_python_diverges_as_quietly_as_compiled():
+    """run_kernel runs a kernel's Python source (UAVGYM_NUMBA=0, a fresh process) with numpy's floating-point
+    warnings off, as a compiled kernel has none: a diverging copy gives inf and nan and ends its episode."""
+    import os
+    import pathlib
+    import subprocess
+    import sys
+
+    root = str(pathlib.Path(__file__).resolve().parents[1])
+    source = _DIVERGING_AS_PYTHON.format(root=root, names=("quadrotor_attitude", "fixed_wing_attitude"))
+    subprocess.run([sys.executable, "-c", source], check=True, env=dict(os.environ, UAVGYM_NUMBA="0"), cwd=root)

@@ -161,9 +161,8 @@ class FixedWingAttitudeBatch(PlantBatch):
         self._observe_constants = (*effects, *airframes, dryden_filter[2])
         self._step_constants = (self.input_half, *effects, *airframes, self.spec.input_low, self.spec.input_high,
                                 OBS_SCALE, FINE_SCALE, ENVELOPE, dryden_filter, self.dt, self.substeps)
-        # the kernel row (truth and measurement, :meth:`_observe`) of every copy's current state: the step's, with
-        # the copies reset since made anew (:meth:`after_reset`); never written in place (a step's info holds
-        # views of it)
+        # the kernel row (truth and measurement, :meth:`_observe`) of every copy's current state (nan before the
+        # first reset): the last step's, with the copies reset since then observed anew (:meth:`after_reset`)
         self._rows = np.full((n, kernel.TRUTH_SIZE), np.nan)
 
     def draw_copy(self, rng: np.random.Generator, row: int) -> None:
