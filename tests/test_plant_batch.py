@@ -6,6 +6,7 @@ of the step the base writes once (saturation, envelope, bookkeeping, reward, eff
 from __future__ import annotations
 
 import dataclasses
+import importlib
 from dataclasses import dataclass
 
 import gymnasium as gym
@@ -13,11 +14,14 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from uavgym.control import ControlSpec, Measurement
+from uavgym import perturbations
+from uavgym.control import ControlSpec, Measurement, resolve
 from uavgym.effects.disturbances import StepDisturbance, StepDisturbanceState
 from uavgym.effects.noise import MeasurementNoiseState
 from uavgym.envs.base import BatchEnv
+from uavgym.envs import batch as batch_module
 from uavgym.envs.batch import NON_FINITE, BatchStep, PlantBatch
+from uavgym.manifest import PLANTS
 from uavgym.render import Scene
 from uavgym.rewards import TrackingReward
 from uavgym.vector import vector_env_class
@@ -179,3 +183,79 @@ def test_the_push_acts_from_its_instant_and_noise_only_reaches_the_measurement()
             assert pushed.x.tobytes() == quiet.x.tobytes()
     assert pushed.x[0, 1] > 0 and noisy.x.tobytes() == quiet.x.tobytes()
     assert noisy.measurement().y[0, 0] != noisy.x[0, 0] and not noisy.keeps_observation
+
+
+def _scenarios_of_the_time_alone():
+    """(batch type, scenario) of every plant whose batch takes the base's :meth:`PlantBatch.reference_rows`, for
+    every scenario of it and every held-out perturbation of those (uavgym.perturbations)."""
+    for spec in PLANTS:
+        batch_type = resolve(spec.env).batch_type
+        if batch_type.reference_rows is not PlantBatch.reference_rows:
+            continue  # a reference of its own (per-copy parameters)
+        for scenario in importlib.import_module(spec.scenarios).SCENARIOS.values():
+            yield pytest.param(batch_type, scenario, id=f"{spec.name}-{scenario.name}")
+            for name in perturbations.PERTURBATIONS:
+                try:
+                    perturbed = perturbations.perturb(scenario, name)
+                except ValueError:  # fast-disturbance of a scenario without a disturbance
+                    continue
+                yield pytest.param(batch_type, perturbed, id=f"{spec.name}-{perturbed.name}")
+
+
+@pytest.mark.parametrize(("batch_type", "scenario"), list(_scenarios_of_the_time_alone()))
+def test_the_reference_table_is_the_reference_at_each_steps_time(batch_type, scenario):
+    """The base's reference: the table of an episode's steps is, bit for bit, the scenario's reference evaluated
+    at each step's time alone; a copy's reference is its step's row, and past the table the reference at t."""
+    steps = np.arange(scenario.num_steps + 1)
+    alone = np.stack([scenario.reference(np.array([k * scenario.control_period]))[0] for k in steps])
+    batch = batch_type(scenario, 3)
+    assert batch.reference_table.tobytes() == alone.tobytes()
+    batch.step_count = np.array([scenario.num_steps, 0, 7])
+    batch.t = batch.step_count * batch.dt
+    assert batch.reference_rows(slice(None)).tobytes() == alone[batch.step_count].tobytes()
+    assert batch.reference_rows(np.array([2, 0])).tobytes() == alone[[7, scenario.num_steps]].tobytes()
+    batch.step_count[1] = scenario.num_steps + 5  # a step past the table
+    batch.t = batch.step_count * batch.dt
+    assert batch.reference_rows(slice(None)).tobytes() == scenario.reference(batch.t).tobytes()
+
+
+def test_the_reference_table_stops_at_its_cap(monkeypatch):
+    monkeypatch.setattr(batch_module, "REFERENCE_TABLE_MAX_STEPS", 4)
+    spec = next(p for p in PLANTS if p.name == "slung_load")
+    batch = resolve(spec.env).batch_type(importlib.import_module(spec.scenarios).SCENARIOS["track"], 2)
+    assert batch.reference_table.shape[0] == 5
+    batch.step_count = np.array([4, 9])
+    batch.t = batch.step_count * batch.dt
+    assert batch.reference_rows(slice(None)).tobytes() == batch.scenario.reference(batch.t).tobytes()
+    assert batch.reference_rows(np.array([0])).tobytes() == batch.reference_table[[4]].tobytes()
+
+
+_DIVERGING_AS_PYTHON = """
+import importlib, sys, warnings
+import numpy as np
+sys.path.insert(0, {root!r})
+from uavgym import kernels
+from uavgym.control import resolve
+from uavgym.manifest import PLANTS
+assert not kernels.enabled()
+warnings.simplefilter("error")  # a floating-point warning of numpy fails the run
+for spec in PLANTS:
+    if spec.name in {names!r}:
+        batch = resolve(spec.env).batch_type(next(iter(importlib.import_module(spec.scenarios).SCENARIOS.values())), 2)
+        batch.reset([np.random.default_rng(0), np.random.default_rng(1)], [0, 1])
+        batch.x[:] = [[1e300], [1e200]]
+        assert batch.step(np.tile(batch.input_center, (2, 1))).code.tolist() == [1, 1], spec.name
+"""
+
+
+def test_a_kernel_run_as_python_diverges_as_quietly_as_compiled():
+    """run_kernel runs a kernel's Python source (UAVGYM_NUMBA=0, a fresh process) with numpy's floating-point
+    warnings off, as a compiled kernel has none: a diverging copy gives inf and nan and ends its episode."""
+    import os
+    import pathlib
+    import subprocess
+    import sys
+
+    root = str(pathlib.Path(__file__).resolve().parents[1])
+    source = _DIVERGING_AS_PYTHON.format(root=root, names=("quadrotor_attitude", "fixed_wing_attitude"))
+    subprocess.run([sys.executable, "-c", source], check=True, env=dict(os.environ, UAVGYM_NUMBA="0"), cwd=root)
