@@ -344,9 +344,11 @@ def test_fixed_wing_attitude_each_act_matches_numpy_along_an_episode(variant, sc
 @pytest.mark.parametrize("scenario", sorted(FW_SCENARIOS))
 def test_fixed_wing_attitude_rollout_matches_numpy(variant, scenario):
     """Full closed-loop rollouts on every scenario: the compiled expert flies the numpy expert's trajectory with
-    its estimates (the records ``uavgym reproduce 001`` reads). Relative to 1e-7, not 1e-12: with kappa = 1 in
-    severe turbulence the auxiliary system integrates a 300 N m command against the saturated moment and
-    amplifies the last-bit differences of single acts (above) to 2e-9 over the episode (measured)."""
+    its estimates (the records ``uavgym reproduce 001`` reads). To 1e-7 of each recorded column's largest
+    magnitude, not 1e-12: with kappa = 1 in severe turbulence the auxiliary system integrates a 300 N m command
+    against the saturated moment and amplifies the last-bit differences of single acts (above) over the
+    episode (measured: 3e-8 m in the lateral position, which crosses zero, of a state whose position reaches
+    2 km, i.e. 1e-11 of the column's scale)."""
     kwargs = FW_VARIANTS[variant]
     out = []
     for cls in (ObserverBackstepping, NumpyObserverBackstepping):
@@ -356,7 +358,9 @@ def test_fixed_wing_attitude_rollout_matches_numpy(variant, scenario):
     assert compiled["steps"] == reference["steps"] > 100 and compiled["termination"] == reference["termination"]
     for key, value in reference.items():
         if isinstance(value, np.ndarray) and value.dtype.kind == "f":
-            np.testing.assert_allclose(compiled[key], value, rtol=1e-7, atol=TOL, err_msg=f"{variant} on {scenario}: {key}")
+            scale = np.max(np.abs(value), axis=0) if value.ndim > 1 else np.max(np.abs(value), initial=0.0)
+            excess = np.abs(compiled[key] - value) / np.maximum(1e-7 * scale, TOL)
+            assert excess.max(initial=0.0) <= 1.0, f"{variant} on {scenario}: {key}, {excess.max():.3g} x the bound"
 
 
 @pytest.mark.parametrize("variant", sorted(FW_VARIANTS))
