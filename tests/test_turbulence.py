@@ -125,7 +125,7 @@ def test_the_kernels_period_of_the_filters_is_advance_bit_for_bit():
         assert compiled.state.tobytes() == numpy_.state.tobytes()
         t = np.full(4, (k + 1) * 0.01)
         for i in range(4):
-            kernel.dryden_gust(i, True, compiled.state, compiled.sigma, compiled.C, gust)
+            kernel.dryden_gust(i, compiled.state, compiled.sigma, compiled.C, gust)
             assert gust.tobytes() == numpy_.value(t)[i].tobytes()
 
 

@@ -123,6 +123,12 @@ class SinusoidalDisturbance:
         return np.stack([a, w, ph])
 
 
+def sinusoid(amplitude, frequency, phase, t):
+    """One sinusoid of :class:`SinusoidalDisturbance` at time t (s), elementwise (floats or arrays):
+    a sin(w t + phi), amplitude a, angular frequency w (rad/s), phase phi (rad)."""
+    return amplitude * np.sin(frequency * t + phase)
+
+
 class SinusoidalDisturbanceState(PerCopyParams):
     """Per-copy parameters (3, m) of a :class:`SinusoidalDisturbance` for N copies, evaluated batch-first."""
 
@@ -132,8 +138,7 @@ class SinusoidalDisturbanceState(PerCopyParams):
     def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """d(t) of shape (N, m) for the copies' times ``t`` of shape (N,) (of copies ``rows`` only, if given)."""
         p = self.rows_params(rows)
-        a, w, ph = p[:, 0], p[:, 1], p[:, 2]
-        return a * np.sin(w * t[:, None] + ph)
+        return sinusoid(p[:, 0], p[:, 1], p[:, 2], t[:, None])
 
 
 @dataclass(frozen=True)
@@ -259,6 +264,14 @@ class StepDisturbance:
         return draw_amplitudes(self.amplitude, self.amplitude_scale, rng)
 
 
+def step_value(height, time, t):
+    """The step of :class:`StepDisturbance` at time t (s), elementwise (floats or arrays): the height A from its
+    instant t_s on, within 1e-12 s (so a step at a period's start is on in that period), else 0:
+    (t >= t_s - 1e-12) A. A step at t_s = inf of height 0 is no step: what a kernel reads for a scenario
+    without one."""
+    return (t >= time - 1e-12) * height
+
+
 class StepDisturbanceState(PerCopyParams):
     """Per-copy step heights (m,) of a :class:`StepDisturbance` for N copies, evaluated batch-first."""
 
@@ -268,7 +281,15 @@ class StepDisturbanceState(PerCopyParams):
 
     def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """d(t) of shape (N, m) for times ``t`` of shape (N,) (of copies ``rows`` only, if given)."""
-        return np.where(t[:, None] >= self.time[None, :] - 1e-12, self.rows_params(rows), 0.0)
+        return step_value(self.rows_params(rows), self.time[None, :], t[:, None])
+
+
+def step_kernel_args(steps: StepDisturbanceState | None, num_envs: int) -> tuple[np.ndarray, np.ndarray]:
+    """What a compiled kernel reads of a step disturbance of 3 channels: the per-copy heights (N, 3), updated in
+    place by its resets, and the instants (3,) (s); without a step (``steps`` None), heights 0 at t = inf."""
+    if steps is None:
+        return np.zeros((num_envs, 3)), np.full(3, np.inf)
+    return steps.params, steps.time.astype(float)
 
 
 @dataclass(frozen=True)

@@ -3,10 +3,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import erf
 
 from uavgym.effects.disturbances import PerCopyParams, draw_amplitudes
 from uavgym.validation import require_positive, require_scale_range
@@ -49,6 +49,23 @@ class ErfSensorFault:
         return draw_amplitudes(self.amplitude, self.amplitude_scale, rng, self.random_sign)
 
 
+_erf = np.vectorize(math.erf, otypes=[float])
+
+
+def erf(x):
+    """The error function of x, elementwise (floats or arrays): the C library's erf (:func:`math.erf`), which
+    the compiled kernels call for it (:mod:`uavgym.kernels.fixed_wing_attitude` compiles this function as
+    :func:`math.erf`); scipy's ``erf`` differs from it in the last bit at many arguments."""
+    return _erf(x)
+
+
+def erf_fault(amplitude, rate, start, t):
+    """The erf fault of :class:`ErfSensorFault` at time t (s), elementwise (floats or arrays):
+    s = A erf(k max(t - t0, 0)), amplitude A, rate k (1/s), onset t0 (s) (paper 001, simulation section).
+    A = 0 is no fault (what a kernel reads for a scenario without one)."""
+    return amplitude * erf(rate * np.maximum(t - start, 0.0))
+
+
 class ErfSensorFaultState(PerCopyParams):
     """Per-copy amplitudes (m,) of an :class:`ErfSensorFault` for N copies, evaluated batch-first (``rate`` (m,)
     and ``spec.start`` are the same for every copy)."""
@@ -60,5 +77,13 @@ class ErfSensorFaultState(PerCopyParams):
     def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """s(t) of shape (N, m) for the copies' times ``t`` (N,) (of copies ``rows`` only, ``t`` their times, if
         given; :class:`uavgym.effects.protocol.Effect`, a function of time)."""
-        tau = np.maximum(t - self.spec.start, 0.0)[:, None]
-        return self.rows_params(rows) * erf(self.rate * tau)
+        return erf_fault(self.rows_params(rows), self.rate, self.spec.start, t[:, None])
+
+
+def fault_kernel_args(fault: ErfSensorFaultState | None, num_envs: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """What a compiled kernel reads of an erf fault of 3 channels: the per-copy amplitudes (N, 3), updated in
+    place by its resets, the rates (3,) (1/s) and the onset t0 (s); without a fault (``fault`` None), zero
+    amplitudes and rates (:func:`erf_fault` is then 0)."""
+    if fault is None:
+        return np.zeros((num_envs, 3)), np.zeros(3), 0.0
+    return fault.params, fault.rate, float(fault.spec.start)

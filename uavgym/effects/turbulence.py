@@ -201,6 +201,23 @@ class DrydenTurbulence:
         return out
 
 
+def dryden_filter(phi0, phi1, chol0, chol1, x0, x1, n0, n1):
+    """One entry of one period of a Dryden filter (:meth:`DrydenTurbulence.discrete`), elementwise (floats or
+    arrays): row j of x_{k+1} = Phi x_k + chol(Q_d) n_k,
+
+        x_{k+1, j} = (Phi_j0 x_0 + Phi_j1 x_1) + (L_j0 n_0 + L_j1 n_1),
+
+    ``phi0``, ``phi1`` = Phi_j0, Phi_j1, ``chol0``, ``chol1`` = L_j0, L_j1 (L = chol(Q_d)), the state x and
+    the unit noise n of the period (the exact discretisation, Van Loan 1978; :func:`_van_loan`)."""
+    return (phi0 * x0 + phi1 * x1) + (chol0 * n0 + chol1 * n1)
+
+
+def dryden_output(sigma, c0, c1, x0, x1):
+    """The gust (m/s) of one axis's Dryden filter state x, elementwise: sigma (C_0 x_0 + C_1 x_1), C the
+    unit-sigma filter's output row (:meth:`DrydenTurbulence.discrete`) and sigma the axis's intensity (m/s)."""
+    return sigma * (c0 * x0 + c1 * x1)
+
+
 class DrydenTurbulenceState:
     """Per-copy Dryden filters of a :class:`DrydenTurbulence` for N copies, advanced once per control period.
 
@@ -242,8 +259,9 @@ class DrydenTurbulenceState:
 
     def value(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """The gust (N, 3) (m/s) held over the period that starts at the copies' times ``t`` (of copies ``rows``
-        only, if given): sigma_a (C_a . x_a) per axis a (:class:`uavgym.effects.protocol.Effect`)."""
-        gust = self.sigma * np.einsum("ai,nai->na", self.C, self.state)
+        only, if given): sigma_a (C_a . x_a) per axis a (:func:`dryden_output`;
+        :class:`uavgym.effects.protocol.Effect`)."""
+        gust = dryden_output(self.sigma, self.C[:, 0], self.C[:, 1], self.state[..., 0], self.state[..., 1])
         return gust if rows is None else gust[rows]
 
     def period_noise(self) -> np.ndarray:
@@ -259,17 +277,36 @@ class DrydenTurbulenceState:
 
     def advance(self) -> None:
         """Move every filter one control period on (once per step, after :meth:`value`):
-        x_{k+1} = Phi x_k + chol(Q_d) n_k per axis (or the states a compiled period wrote,
+        x_{k+1} = Phi x_k + chol(Q_d) n_k per axis (:func:`dryden_filter`; or the states a compiled period wrote,
         :meth:`compiled_period`); then on to the next period's noise."""
         if self._moved is None:
-            n = self.period_noise()
-            self.state = np.einsum("aij,naj->nai", self.Phi, self.state) + np.einsum("aij,naj->nai", self.chol, n)
+            x, n, P, L = self.state[:, :, None], self.period_noise()[:, :, None], self.Phi, self.chol
+            self.state = dryden_filter(P[..., 0], P[..., 1], L[..., 0], L[..., 1], x[..., 0], x[..., 1], n[..., 0],
+                                       n[..., 1])
         else:
             self.state, self._moved = self._moved, None
         self.index += 1
         for row in np.nonzero(self.index >= self.BLOCK)[0]:
             self.noise[row] = self.rngs[row].standard_normal((self.BLOCK, 3, 2))
             self.index[row] = 0
+
+
+class CalmTurbulence:
+    """What a compiled kernel reads of the Dryden filters (the attributes and :meth:`compiled_period` of
+    :class:`DrydenTurbulenceState`) in a scenario without turbulence: filters, states and sigmas of zeros, so
+    the gust is 0 m/s and the states stay 0.
+
+    :param num_envs: copies N
+    """
+
+    def __init__(self, num_envs: int) -> None:
+        self.Phi, self.chol, self.C = np.zeros((3, 2, 2)), np.zeros((3, 2, 2)), np.zeros((3, 2))
+        self.state, self.sigma = np.zeros((num_envs, 3, 2)), np.zeros((num_envs, 3))
+
+    def compiled_period(self) -> tuple[np.ndarray, np.ndarray]:
+        """The period's noise and the array for the states after it: the zero states both times (a kernel
+        writes zeros into them)."""
+        return self.state, self.state
 
 
 @dataclass(frozen=True)
@@ -311,6 +348,25 @@ class DiscreteGust:
         return np.concatenate([a, [t0]])
 
 
+def gust_phase(t, start, duration):
+    """(z, on) of the 1-cosine gust of :class:`DiscreteGust` at time t (s), elementwise: its phase
+    z = (t - t0) / T and whether t is inside the pulse, 0 <= z <= 1 (start t0, duration T, s)."""
+    z = (t - start) / duration
+    return z, (z >= 0.0) & (z <= 1.0)
+
+
+def gust_shape(z):
+    """The 1-cosine shape (1 - cos(2 pi z)) / 2 at the phase z of :func:`gust_phase` inside the pulse
+    (MIL-F-8785C, Sec. 3.7, discrete gusts), elementwise; the gust is its amplitude A times it."""
+    return 0.5 * (1.0 - np.cos(2.0 * np.pi * z))
+
+
+def gust_shape_rate(z, duration):
+    """The time derivative (1/s) of :func:`gust_shape` inside the pulse, pi sin(2 pi z) / T, elementwise (T the
+    duration, s); the gust's rate is its amplitude A times it."""
+    return np.pi * np.sin(2.0 * np.pi * z) / duration
+
+
 class DiscreteGustState(PerCopyParams):
     """Per-copy amplitudes and start times (A_u, A_v, A_w, t0) of a :class:`DiscreteGust`, evaluated
     batch-first."""
@@ -322,7 +378,14 @@ class DiscreteGustState(PerCopyParams):
         """The gust (N, 3) (m/s) at the copies' times ``t`` (N,) (of copies ``rows`` only, ``t`` their times, if
         given; :class:`uavgym.effects.protocol.Effect`, a function of time)."""
         p = self.rows_params(rows)
-        s = (t - p[:, 3]) / self.spec.duration
-        on = (s >= 0.0) & (s <= 1.0)
-        shape = np.where(on, 0.5 * (1.0 - np.cos(2.0 * np.pi * s)), 0.0)
-        return p[:, :3] * shape[:, None]
+        z, on = gust_phase(t, p[:, 3], self.spec.duration)
+        return p[:, :3] * np.where(on, gust_shape(z), 0.0)[:, None]
+
+
+def gust_kernel_args(gust: DiscreteGustState | None, num_envs: int) -> tuple[np.ndarray, float]:
+    """What a compiled kernel reads of a 1-cosine gust: the per-copy (A_u, A_v, A_w, t0) (N, 4), updated in
+    place by its resets, and the duration T (s); without a gust (``gust`` None), zero amplitudes from t0 = inf
+    (never a pulse) and T = 1 s."""
+    if gust is None:
+        return np.tile([0.0, 0.0, 0.0, np.inf], (num_envs, 1)), 1.0
+    return gust.params, gust.spec.duration

@@ -10,10 +10,12 @@ import numpy as np
 
 from uavgym import kernels, metrics
 from uavgym.control import ControlSpec, Measurement
-from uavgym.effects.disturbances import SinusoidalDisturbanceState, StepDisturbanceState, SummedDisturbanceState
-from uavgym.effects.faults import ErfSensorFaultState
+from uavgym.effects.disturbances import (
+    SinusoidalDisturbanceState, StepDisturbanceState, SummedDisturbanceState, step_kernel_args,
+)
+from uavgym.effects.faults import ErfSensorFaultState, fault_kernel_args
 from uavgym.effects.noise import MeasurementNoiseState
-from uavgym.effects.turbulence import DiscreteGustState, DrydenTurbulenceState
+from uavgym.effects.turbulence import CalmTurbulence, DiscreteGustState, DrydenTurbulenceState, gust_kernel_args
 from uavgym.envs.base import BatchEnv
 from uavgym.envs.batch import Period, PlantBatch
 from uavgym.plants import fixed_wing_attitude as plant
@@ -74,8 +76,8 @@ class FixedWingAttitudeBatch(PlantBatch):
     (the noise enters before the fault and the output saturation, so it is not the base's additive
     :attr:`noise`, which stays None). The whole period (saturation, effects, RK4, truth, termination code,
     measurement and observation) is :func:`uavgym.kernels.fixed_wing_attitude.step`, one loop over the copies, compiled
-    when kernels are on and run by Python on the same functions when they are off; the effects' arithmetic is
-    the kernel's, their parameters and filter states the effects' own.
+    when kernels are on and run by Python on the same functions when they are off; the effects' arithmetic, their
+    parameters and filter states are the effects' own (the kernel compiles their elementwise functions).
     """
 
     scenario_type = FixedWingScenario
@@ -121,40 +123,30 @@ class FixedWingAttitudeBatch(PlantBatch):
         self.sensor_noise = (MeasurementNoiseState(sc.measurement_noise, n) if sc.measurement_noise is not None
                              else None)
         # the step's functions (:mod:`uavgym.kernels.fixed_wing_attitude`; importing it imports numba, so not at the
-        # import of this module) and their per-copy arrays and constants (zeros for an effect the scenario lacks)
+        # import of this module) and their per-copy arrays and constants: each effect's (the effects' own
+        # ``*_kernel_args``; one that does nothing where the scenario lacks it) and the airframes'
         from uavgym.kernels import fixed_wing_attitude as kernel
 
         self._kernel = kernel
-        self._per_copy = dict(
-            gust=self.gust.params if self.gust is not None else np.zeros((n, 4)),
-            steps=steps.params if steps is not None else np.zeros((n, 3)),
-            fault=self.fault.params if self.fault is not None else np.zeros((n, 3)),
-        )
-        calm = np.zeros((n, 3, 2))
-        self._no_dryden = (calm, calm, np.zeros((n, 3)), calm)  # filter states, noise, sigma, states after
+        gust, duration = gust_kernel_args(self.gust, n)
+        heights, step_time = step_kernel_args(steps, n)
+        fault, fault_rate, fault_start = fault_kernel_args(self.fault, n)
+        self._per_copy = dict(gust=gust, steps=heights, fault=fault)
+        self._dryden = self.turbulence if self.turbulence is not None else CalmTurbulence(n)
         self._no_noise = np.zeros((n, 6))
-        turbulence, model, simulated = self.turbulence, self.spec.model, self._simulated
-        dryden_filter = ((turbulence.Phi, turbulence.chol, turbulence.C) if turbulence is not None else
-                         (np.zeros((3, 2, 2)), np.zeros((3, 2, 2)), np.zeros((3, 2))))
-        # the kernels' constants, in their order: the effects' (gust duration; step times; the fault's rates and
-        # start; the output limits; which effects there are) and the airframes' (the simulated one's
-        # aerodynamic, throttle and inverse-inertia constants; the controllers' model's)
-        effects = (
-            self.gust.spec.duration if self.gust is not None else 0.0,
-            steps.time.astype(float) if steps is not None else np.zeros(3), steps is not None, turbulence is not None,
-            self.fault.rate if self.fault is not None else np.ones(3),
-            float(sc.fault.start) if self.fault is not None else 0.0, self.fault is not None,
-            np.ones(3) if sc.output_limit is None else np.asarray(sc.output_limit, dtype=float),
-            sc.output_limit is not None, self.sensor_noise is not None,
-        )
+        model, simulated, dryden = self.spec.model, self._simulated, self._dryden
+        output_limit = np.full(3, np.inf) if sc.output_limit is None else np.asarray(sc.output_limit, dtype=float)
+        # the kernels' constants (:func:`uavgym.kernels.fixed_wing_attitude.step`)
+        effects = (duration, step_time, fault_rate, fault_start, output_limit, (dryden.Phi, dryden.chol, dryden.C))
         airframes = (
             plant.aero_constants(simulated), plant.throttle_constants(simulated), plant.inverse_inertia(simulated),
             plant.aero_constants(sc.plant), inertia_constants(sc.plant),
             np.array([model.airspeed, model.density, model.thrust]),
         )
-        self._observe_constants = (*effects, *airframes, dryden_filter[2])
-        self._step_constants = (self.input_half, *effects, *airframes, self.spec.input_low, self.spec.input_high,
-                                OBS_SCALE, FINE_SCALE, ENVELOPE, dryden_filter, self.dt, self.substeps)
+        self._observe_constants = (effects, airframes)
+        self._step_constants = (self.input_half, effects, airframes,
+                                (self.spec.input_low, self.spec.input_high, OBS_SCALE, FINE_SCALE), ENVELOPE, self.dt,
+                                self.substeps)
         # the reference depends on the time alone and t = step_count * dt: every step of an episode is
         # evaluated once, here, and looked up by step count
         self._reference_table = sc.reference(np.arange(sc.num_steps + 1) * self.dt)
@@ -193,13 +185,11 @@ class FixedWingAttitudeBatch(PlantBatch):
 
     def _observe(self, rows: np.ndarray | slice) -> np.ndarray:
         """:func:`uavgym.kernels.fixed_wing_attitude.observe` of copies ``rows`` now, (n, TRUTH_SIZE)."""
-        c, turbulence = self._per_copy, self.turbulence
-        calm = self._no_dryden
-        dryden = (turbulence.state, turbulence.sigma) if turbulence is not None else (calm[0], calm[2])
+        c, dryden = self._per_copy, self._dryden
         noise = self.sensor_noise.value(self.t, rows) if self.sensor_noise is not None else self._no_noise[rows]
         out = np.empty((self.t[rows].shape[0], self._kernel.TRUTH_SIZE))
-        arrays = (self.x, self.last_input, self.t, self.reference(), *dryden, c["gust"], self._sines, c["steps"],
-                  c["fault"])
+        arrays = (self.x, self.last_input, self.t, self.reference(), dryden.state, dryden.sigma, c["gust"], self._sines,
+                  c["steps"], c["fault"])
         with self._quiet():
             self._kernel.observe_batch(*(a[rows] for a in arrays), noise, out, *self._observe_constants)
         return out
@@ -284,13 +274,9 @@ class FixedWingAttitudeBatch(PlantBatch):
         """One control period through :func:`uavgym.kernels.fixed_wing_attitude.step` (saturation, effects, RK4, the
         Dryden filters moved on, truth, termination code, measurement and observation of the new state); the
         info adds ``output_saturated`` (the measured attitude at its limit)."""
-        n, c, turbulence = self.num_envs, self._per_copy, self.turbulence
+        n, c, dryden = self.num_envs, self._per_copy, self._dryden
         reference = self.reference()
-        if turbulence is not None:
-            dryden_noise, moved = turbulence.compiled_period()
-            dryden = (turbulence.state, dryden_noise, turbulence.sigma, moved)
-        else:
-            dryden = self._no_dryden
+        dryden_noise, moved = dryden.compiled_period()
         x_new, applied, sat_mask = np.empty((n, 12)), np.empty((n, 3)), np.empty((n, 3), dtype=bool)
         code, row = np.empty(n, dtype=np.int64), np.empty((n, self._kernel.TRUTH_SIZE))
         obs = np.empty((n, OBS_SIZE), dtype=np.float32)
@@ -298,8 +284,8 @@ class FixedWingAttitudeBatch(PlantBatch):
         with self._quiet():
             self.run_kernel(
                 self._kernel.step,
-                (self.x, command, t0, self.t, c["gust"], self._sines, c["steps"], *dryden[:3], c["fault"], noise,
-                 reference, x_new, applied, sat_mask, code, dryden[3], row, obs),
+                (self.x, command, t0, self.t, c["gust"], self._sines, c["steps"], dryden.state, dryden_noise,
+                 dryden.sigma, c["fault"], noise, reference, x_new, applied, sat_mask, code, moved, row, obs),
                 self._step_constants,
             )
         self._observed_now, self._observed_key, self._reset_since = row, self.t, None

@@ -9,7 +9,7 @@ import numpy as np
 from uavgym import metrics
 from uavgym.control import ControlSpec, Measurement
 from uavgym.effects.disturbances import (
-    SinusoidalDisturbanceState, StepDisturbanceState, SummedDisturbanceState, with_step,
+    SinusoidalDisturbanceState, StepDisturbanceState, SummedDisturbanceState, step_kernel_args, with_step,
 )
 from uavgym.effects.noise import MeasurementNoiseState
 from uavgym.envs.base import BatchEnv, with_plant
@@ -90,12 +90,12 @@ class QuadrotorAttitudeBatch(PlantBatch):
         )
         self._obs_scale = np.repeat([OBS_ANGLE, OBS_RATE, OBS_ANGLE, OBS_RATE, OBS_ERROR, sc.plant.torque_limit], 3)
         self._fine_scale = np.asarray(EXPERT_ERROR)
-        # what the kernel reads besides the copies' arrays (the placeholders for an absent part are not read)
+        # what the kernel reads of the disturbance (the sinusoids' placeholder for none is not read) and besides
         self._no_sinusoid = np.zeros((n, 3, 3))
+        self._step_heights, step_time = step_kernel_args(self._step, n)
         self._shared = (
-            self._sinusoid is not None, self._step.time if self._step is not None else self._fine_scale,
-            self._step is not None, self.dt, self.substeps, float(sc.plant.torque_limit), plant.MAX_TILT, plant.MAX_RATE,
-            self._obs_scale, self._fine_scale,
+            self._sinusoid is not None, step_time, self._step is not None, self.dt, self.substeps,
+            float(sc.plant.torque_limit), plant.MAX_TILT, plant.MAX_RATE, self._obs_scale, self._fine_scale,
         )
 
     def draw_copy(self, rng: np.random.Generator, row: int) -> None:
@@ -131,16 +131,16 @@ class QuadrotorAttitudeBatch(PlantBatch):
     def period(self, command: np.ndarray, t0: np.ndarray) -> Period:
         """One control period through :func:`uavgym.kernels.quadrotor_attitude.step` (saturation, RK4,
         envelope, truth and the observation of the new state)."""
-        n, sin, step = self.num_envs, self._sinusoid, self._step
+        n, sin = self.num_envs, self._sinusoid
         t, ref = self.t, self.reference()
         x_new, applied, err, d_now = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
         sat_mask, code = np.empty((n, 3), dtype=bool), np.empty(n, dtype=np.int64)
         obs = np.empty((n, OBS_SIZE), dtype=np.float32)
         dist = sin.params if sin is not None else self._no_sinusoid
-        heights = step.params if step is not None else applied
         self.run_kernel(
             _kernel_module().step,
-            (self.x, command, self.J, dist, heights, t0, t, ref, x_new, applied, sat_mask, code, err, d_now, obs),
+            (self.x, command, self.J, dist, self._step_heights, t0, t, ref, x_new, applied, sat_mask, code, err, d_now,
+             obs),
             self._shared,
         )
         info = {

@@ -4,9 +4,10 @@ The physics is not written here. The elementwise functions of :mod:`uavgym.plant
 (:func:`~uavgym.plants.fixed_wing_attitude.relative_wind`, :func:`~uavgym.plants.fixed_wing_attitude.wind_axis_angles`,
 :func:`~uavgym.plants.fixed_wing_attitude.throttle`, :func:`~uavgym.plants.fixed_wing_attitude.rates`,
 :func:`~uavgym.plants.fixed_wing_attitude.isa_density`) and of :mod:`uavgym.plants.fixed_wing_attitude_model` (the nominal
-model's ``*_terms``) are compiled for one copy as they stand; numpy runs the same functions on batches. What
-this module adds, per copy: the effects at a time (the 1-cosine gust, d2's sinusoids and step, the erf sensor
-fault, one period of the Dryden filters), the right-hand side and the forcing of the one RK4 of the kernels
+model's ``*_terms``) are compiled for one copy as they stand; numpy runs the same functions on batches. So are
+the effects' (:mod:`uavgym.effects`: the 1-cosine gust, d2's sinusoids and step, the erf sensor fault, one
+period of the Dryden filters and their gust), which their numpy states run on batches. What this module adds,
+per copy: the effects summed into the forcing, the right-hand side and the forcing of the one RK4 of the kernels
 (:data:`rk4`, :func:`uavgym.kernels.rk4.make_rk4`: the arithmetic of :func:`uavgym.integrators.integrate_zoh`, with
 the 1-cosine gust and d2 at each stage's time and the Dryden gust held), the truth (with chi1_dot by the chain
 rule, :func:`~uavgym.plants.fixed_wing_attitude.wind_angle_rates`) and the measurement, the termination code
@@ -25,7 +26,8 @@ import math
 
 import numpy as np
 
-from uavgym.kernels import njit
+from uavgym.effects import disturbances, faults, turbulence
+from uavgym.kernels import enabled, njit
 from uavgym.kernels.rk4 import make_rk4
 from uavgym.kernels.scalar import clip
 from uavgym.plants import fixed_wing_attitude as plant
@@ -43,6 +45,22 @@ _g1_terms = _inline(model.g1_terms)
 _f1_terms = _inline(model.f1_terms)
 _aero_moment_terms = _inline(model.aero_moment_terms)
 _f2_terms = _inline(model.f2_terms)
+_gust_phase = _inline(turbulence.gust_phase)
+_gust_shape = _inline(turbulence.gust_shape)
+_gust_shape_rate = _inline(turbulence.gust_shape_rate)
+_dryden_filter = _inline(turbulence.dryden_filter)
+_dryden_output = _inline(turbulence.dryden_output)
+_sinusoid = _inline(disturbances.sinusoid)
+_step_value = _inline(disturbances.step_value)
+_erf_fault = _inline(faults.erf_fault)
+
+if enabled():
+    from numba.extending import overload
+
+    @overload(faults.erf)
+    def _compiled_erf(x):
+        """Compiled, :func:`uavgym.effects.faults.erf` of a float is :func:`math.erf` (what it computes in numpy)."""
+        return lambda x: math.erf(x)
 
 TRUTH_SIZE = 37
 """Length of one copy's row written by :func:`observe`."""
@@ -80,54 +98,24 @@ def derivatives(x, E, out, i, args):
 
 
 @_inline
-def gust_at(s, i, wind, gust, duration, E):
-    """The body-axis gust ``E[0:3]`` (m/s) of copy ``i`` at time ``s`` (s): the held Dryden gust ``wind`` (3,) plus
-    the 1-cosine gust A (1 - cos(2 pi (s - t0) / T)) / 2 inside it (``gust[i]`` = (A_u, A_v, A_w, t0), T =
-    ``duration``, none when ``duration`` <= 0; :class:`uavgym.effects.turbulence.DiscreteGust`)."""
-    shape = 0.0
-    if duration > 0.0:
-        z = (s - gust[i, 3]) / duration
-        if z >= 0.0 and z <= 1.0:
-            shape = 0.5 * (1.0 - math.cos(2.0 * np.pi * z))
-    for k in range(3):
-        E[k] = wind[k] + gust[i, k] * shape if duration > 0.0 else wind[k]
-
-
-@_inline
-def gust_rate(s, i, gust, duration):
-    """The time derivative (m/s^2) of the gust of :func:`gust_at` of copy ``i`` at time ``s`` (s): that of the
-    1-cosine gust, A pi sin(2 pi (s - t0) / T) / T inside it (the Dryden gust is held over the period)."""
-    rate = 0.0
-    if duration > 0.0:
-        z = (s - gust[i, 3]) / duration
-        if z >= 0.0 and z <= 1.0:
-            rate = np.pi * math.sin(2.0 * np.pi * z) / duration
-    return gust[i, 0] * rate, gust[i, 1] * rate, gust[i, 2] * rate
-
-
-@_inline
-def d2_at(s, i, sines, steps, step_time, has_step, E):
-    """Paper 001's d2 ``E[3:6]`` (rad/s^2) of copy ``i`` at time ``s`` (s): sum_j a_j sin(w_j s + phi_j) over its
-    sinusoids ``sines[i]`` (S, 3, 3) (rows amplitude, frequency, phase;
-    :class:`uavgym.effects.disturbances.SinusoidalDisturbance`) plus, with ``has_step``, the step heights
-    ``steps[i]`` from the instants ``step_time`` on (:class:`~uavgym.effects.disturbances.StepDisturbance`)."""
-    for k in range(3):
-        total = 0.0
-        for j in range(sines.shape[1]):
-            total = total + sines[i, j, 0, k] * math.sin(sines[i, j, 1, k] * s + sines[i, j, 2, k])
-        if has_step:
-            total = total + (steps[i, k] if s >= step_time[k] - 1e-12 else 0.0)
-        E[3 + k] = total
-
-
-@_inline
 def effects_at(s, E, i, args):
     """The forcing ``E`` (:data:`FORCING_SIZE`,) of copy ``i`` at time ``s`` (s), in the form of
-    :func:`uavgym.kernels.rk4.make_rk4`: the gust of :func:`gust_at` and d2 of :func:`d2_at`. ``args`` =
-    ``(wind, gust, duration, sines, steps, step_time, has_step)``, ``wind`` (3,) the Dryden gust held."""
-    wind, gust, duration, sines, steps, step_time, has_step = args
-    gust_at(s, i, wind, gust, duration, E)
-    d2_at(s, i, sines, steps, step_time, has_step, E)
+    :func:`uavgym.kernels.rk4.make_rk4`: the body-axis gust ``E[0:3]`` (m/s), the held Dryden gust ``wind`` (3,)
+    plus the 1-cosine gust (``gust[i]`` = (A_u, A_v, A_w, t0), T = ``duration``;
+    :func:`uavgym.effects.turbulence.gust_shape`), and paper 001's d2 ``E[3:6]`` (rad/s^2), the sum of the
+    sinusoids ``sines[i]`` (S, 3, 3) (rows amplitude, frequency, phase;
+    :func:`uavgym.effects.disturbances.sinusoid`) plus the steps ``steps[i]`` from the instants ``step_time`` on
+    (:func:`uavgym.effects.disturbances.step_value`). ``args`` = ``(wind, gust, duration, sines, steps,
+    step_time)``."""
+    wind, gust, duration, sines, steps, step_time = args
+    z, on = _gust_phase(s, gust[i, 3], duration)
+    shape = _gust_shape(z) if on else 0.0
+    for k in range(3):
+        E[k] = wind[k] + gust[i, k] * shape
+        total = 0.0
+        for j in range(sines.shape[1]):
+            total = total + _sinusoid(sines[i, j, 0, k], sines[i, j, 1, k], sines[i, j, 2, k], s)
+        E[3 + k] = total + _step_value(steps[i, k], step_time[k], s)
 
 
 rk4 = make_rk4(derivatives, STATE_SIZE, effects_at)
@@ -138,53 +126,57 @@ rk4 = make_rk4(derivatives, STATE_SIZE, effects_at)
 
 @_inline
 def dryden_period(i, state, noise, Phi, chol, out):
-    """One control period of copy ``i``'s Dryden filters (:class:`uavgym.effects.turbulence.DrydenTurbulenceState`):
-    ``out[i, a] = Phi[a] state[i, a] + chol[a] noise[i, a]`` per axis a, states (N, 3, 2)."""
+    """One control period of copy ``i``'s Dryden filters (:func:`uavgym.effects.turbulence.dryden_filter`, the
+    arithmetic of :meth:`uavgym.effects.turbulence.DrydenTurbulenceState.advance`): states ``state`` (N, 3, 2)
+    into ``out``, unit noise ``noise`` (N, 3, 2), per axis Phi ``Phi`` and chol(Q_d) ``chol`` (3, 2, 2)."""
     for a in range(3):
         for j in range(2):
-            out[i, a, j] = ((Phi[a, j, 0] * state[i, a, 0] + Phi[a, j, 1] * state[i, a, 1])
-                            + (chol[a, j, 0] * noise[i, a, 0] + chol[a, j, 1] * noise[i, a, 1]))
+            out[i, a, j] = _dryden_filter(Phi[a, j, 0], Phi[a, j, 1], chol[a, j, 0], chol[a, j, 1], state[i, a, 0],
+                                          state[i, a, 1], noise[i, a, 0], noise[i, a, 1])
 
 
 @_inline
-def dryden_gust(i, has_turbulence, state, sigma, C, wind):
-    """The Dryden gust ``wind`` (3,) (m/s) of copy ``i``'s filter states (N, 3, 2), ``sigma[i, a] (C[a] .
-    state[i, a])`` (:meth:`uavgym.effects.turbulence.DrydenTurbulenceState.value`); zeros without
-    ``has_turbulence``."""
+def dryden_gust(i, state, sigma, C, wind):
+    """The Dryden gust ``wind`` (3,) (m/s) of copy ``i``'s filter states (N, 3, 2), sigma ``sigma[i]``, output rows
+    ``C`` (3, 2) (:func:`uavgym.effects.turbulence.dryden_output`, as
+    :meth:`uavgym.effects.turbulence.DrydenTurbulenceState.value`)."""
     for a in range(3):
-        wind[a] = sigma[i, a] * (C[a, 0] * state[i, a, 0] + C[a, 1] * state[i, a, 1]) if has_turbulence else 0.0
+        wind[a] = _dryden_output(sigma[i, a], C[a, 0], C[a, 1], state[i, a, 0], state[i, a, 1])
 
 
 @_inline
-def observe(x, i, t, reference, forcing_args, rhs_args, fault, fault_rate, fault_start, has_fault, output_limit,
-            has_output_limit, noise, has_noise, P0, C0, nominal, xdot, E, out):
+def observe(x, i, t, reference, forcing_args, rhs_args, fault, noise, effects, model, xdot, E, out):
     """Truth and measurement of copy ``i`` at time ``t`` (s), state ``x[i]``, reference chi1d = ``reference[i, 0]``
-    (its
-    :meth:`~uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.truth` and
+    (its :meth:`~uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.truth` and
     :meth:`~uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.measurement`).
 
     ``forcing_args`` those of :func:`effects_at` (the Dryden gust held now), ``rhs_args`` = ``(u, P, K, Ji)`` those
-    of :func:`derivatives` (the input ``u[i]`` held); ``fault[i]`` (3,) the erf fault's amplitudes,
-    s_k = A_k erf(k_k max(t - t0, 0)) (:class:`uavgym.effects.faults.ErfSensorFault`); ``noise[i]`` (6,) the
-    measurement noise now; ``P0``, ``C0`` and ``nominal`` = (V_0, rho_0, T_0): the controllers' model
-    (:class:`~uavgym.plants.fixed_wing_attitude_model.FixedWingModel`); ``xdot`` (12,) and ``E``
-    (:data:`FORCING_SIZE`,) scratch. Writes ``out[i]``
+    of :func:`derivatives` (the input ``u[i]`` held); ``fault[i]`` (3,) the erf fault's amplitudes
+    (:func:`uavgym.effects.faults.erf_fault`); ``noise[i]`` (6,) the measurement noise now; ``effects`` those of
+    :func:`step` (the fault's rates and onset, the output limits); ``model`` = (P0, C0, (V_0, rho_0, T_0)): the
+    controllers' model (:class:`~uavgym.plants.fixed_wing_attitude_model.FixedWingModel`); ``xdot`` (12,) and
+    ``E`` (:data:`FORCING_SIZE`,) scratch. Writes ``out[i]``
     (:data:`TRUTH_SIZE`,): chi1 (3), airspeed, gust (3), d2 injected (3), fault s (3), measured attitude
     sat1(chi1 + s) (3), d1 (3), lumped d2 (3), y = [sat1(chi1 + n1 + s), chi2 + n2] (6), 1.0 where
     chi1 + s is at its output limit (3), else 0.0, the tracking error chi1 - chi1d (3) and chi1d (3).
 
     The lumped disturbances: d1 = chi1_dot - f1_0(chi1) - g1(chi1) chi2 and
     d2 = chi2_dot - f2_0(chi1, chi2) - g2 u, chi1_dot along x_dot by the chain rule
-    (:func:`uavgym.plants.fixed_wing_attitude.wind_angle_rates`; the rate of the gust, :func:`gust_rate`).
+    (:func:`uavgym.plants.fixed_wing_attitude.wind_angle_rates`; the rate of the 1-cosine gust,
+    :func:`uavgym.effects.turbulence.gust_shape_rate`, the Dryden gust being held).
     """
     gust, duration, u = forcing_args[1], forcing_args[2], rhs_args[0]
+    _, _, fault_rate, fault_start, output_limit, _ = effects
+    P0, C0, nominal = model
     effects_at(t, E, i, forcing_args)
     for k in range(3):
         out[i, 4 + k], out[i, 7 + k] = E[k], E[3 + k]
     (va, alpha, beta, ca, sa, cb, sb), (sf, cf, st, ct) = derivatives(x[i], E, xdot, i, rhs_args)
     mu, _ = _wind_axis_angles(ca, sa, cb, sb, sf, cf, st, ct)
     out[i, 0], out[i, 1], out[i, 2], out[i, 3] = alpha, beta, mu, va
-    gu, gv, gw = gust_rate(t, i, gust, duration)
+    z, on = _gust_phase(t, gust[i, 3], duration)
+    rate = _gust_shape_rate(z, duration) if on else 0.0
+    gu, gv, gw = gust[i, 0] * rate, gust[i, 1] * rate, gust[i, 2] * rate
     chi1_dot = _wind_angle_rates(x[i, 3] - E[0], x[i, 4] - E[1], x[i, 5] - E[2], xdot[3] - gu, xdot[4] - gv,
                                  xdot[5] - gw, va, ca, sa, cb, sb, sf, cf, st, ct, xdot[6], xdot[7])
     pr, qr, rr = x[i, 9], x[i, 10], x[i, 11]
@@ -198,37 +190,32 @@ def observe(x, i, t, reference, forcing_args, rhs_args, fault, fault_rate, fault
     g2u = ((C0[2] * u0 + 0.0 * u1) + C0[3] * u2, (0.0 * u0 + C0[6] * u1) + 0.0 * u2,
            (C0[3] * u0 + 0.0 * u1) + C0[8] * u2)
     for k in range(3):
-        s = fault[i, k] * math.erf(fault_rate[k] * max(t - fault_start, 0.0)) if has_fault else 0.0
+        s = _erf_fault(fault[i, k], fault_rate[k], fault_start, t)
         out[i, 10 + k] = s
         seen = out[i, k] + s
-        out[i, 13 + k] = clip(seen, output_limit[k]) if has_output_limit else seen
-        out[i, 28 + k] = 1.0 if has_output_limit and abs(seen) >= output_limit[k] else 0.0
+        out[i, 13 + k] = clip(seen, output_limit[k])
+        out[i, 28 + k] = 1.0 if abs(seen) >= output_limit[k] else 0.0
         out[i, 31 + k] = out[i, k] - reference[i, 0, k]
         out[i, 34 + k] = reference[i, 0, k]
         out[i, 16 + k] = (chi1_dot[k] - f1[k]) - g1chi2[k]
         out[i, 19 + k] = (xdot[9 + k] - f2[k]) - g2u[k]
-        if has_noise:
-            noisy = (out[i, k] + noise[i, k]) + s
-            out[i, 22 + k] = clip(noisy, output_limit[k]) if has_output_limit else noisy
-            out[i, 25 + k] = x[i, 9 + k] + noise[i, 3 + k]
-        else:
-            out[i, 22 + k] = out[i, 13 + k]
-            out[i, 25 + k] = x[i, 9 + k]
+        out[i, 22 + k] = clip((out[i, k] + noise[i, k]) + s, output_limit[k])
+        out[i, 25 + k] = x[i, 9 + k] + noise[i, 3 + k]
 
 
 @njit
-def observe_batch(x, u, t, reference, dryden_state, dryden_sigma, gust, sines, steps, fault, noise, out, duration,
-                  step_time, has_step, has_turbulence, fault_rate, fault_start, has_fault, output_limit,
-                  has_output_limit, has_noise, P, K, Ji, P0, C0, nominal, dryden_output):
+def observe_batch(x, u, t, reference, dryden_state, dryden_sigma, gust, sines, steps, fault, noise, out, effects,
+                  airframes):
     """:func:`observe` of every copy into ``out`` (N, :data:`TRUTH_SIZE`), the Dryden gust held now from the
-    filter states (:func:`dryden_gust`, ``dryden_output`` = C): the per-copy arrays (leading N) first, then the
-    constants."""
+    filter states (:func:`dryden_gust`): the per-copy arrays (leading N) first, then the constants ``effects``
+    and ``airframes`` of :func:`step`."""
     xdot, E, wind = np.empty(STATE_SIZE), np.empty(FORCING_SIZE), np.empty(3)
-    forcing_args, rhs_args = (wind, gust, duration, sines, steps, step_time, has_step), (u, P, K, Ji)
+    duration, step_time, _, _, _, (_, _, C) = effects
+    P, K, Ji, P0, C0, nominal = airframes
+    forcing_args, rhs_args = (wind, gust, duration, sines, steps, step_time), (u, P, K, Ji)
     for i in range(x.shape[0]):
-        dryden_gust(i, has_turbulence, dryden_state, dryden_sigma, dryden_output, wind)
-        observe(x, i, t[i], reference, forcing_args, rhs_args, fault, fault_rate, fault_start, has_fault, output_limit,
-                has_output_limit, noise, has_noise, P0, C0, nominal, xdot, E, out)
+        dryden_gust(i, dryden_state, dryden_sigma, C, wind)
+        observe(x, i, t[i], reference, forcing_args, rhs_args, fault, noise, effects, (P0, C0, nominal), xdot, E, out)
 
 
 @_inline
@@ -257,37 +244,45 @@ def observation_batch(y, reference, last_input, input_low, input_high, obs_scale
 
 @njit
 def step(x, command, t0, t1, gust, sines, steps, dryden_state, dryden_noise, dryden_sigma, fault, noise, reference,
-         x_out, applied, saturated, code, dryden_out, truth, obs, limit, duration, step_time, has_step, has_turbulence,
-         fault_rate, fault_start, has_fault, output_limit, has_output_limit, has_noise, P, K, Ji, P0, C0, nominal,
-         input_low, input_high, obs_scale, fine_scale, envelope, dryden_filter, period, substeps):
+         x_out, applied, saturated, code, dryden_out, truth, obs, limit, effects, airframes, observation_scales,
+         envelope, period, substeps):
     """One control period of every copy, as :meth:`uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.period` describes it.
 
     Per copy: the command (N, 3) saturated at ``limit`` (3,) and held; :data:`rk4` from the states ``x``
-    (N, 12) at the times ``t0`` (N,) into ``x_out``, with the Dryden gust of the filter states ``dryden_state`` (N, 3, 2) held (:func:`dryden_gust`,
-    sigma ``dryden_sigma`` (N, 3)); with ``has_turbulence`` the filters moved one period on by this period's
-    noise ``dryden_noise`` (N, 3, 2) into ``dryden_out``; then at the times ``t1`` (N,), with the new Dryden
-    gust and the reference ``reference`` (N, 3, 3), :func:`observe` into ``truth`` (N, :data:`TRUTH_SIZE`), the
-    termination code (0 running, 1 non-finite, 2 |alpha| or |beta| beyond ``envelope[0]``, 3 airspeed below
-    ``envelope[1]``, 4 a body rate beyond ``envelope[2]``, 5 |mu| beyond ``envelope[3]``) and
-    :func:`observation` of the measurement into ``obs``. The per-copy arrays (leading N) come first, then the constants;
-    ``dryden_filter`` = (Phi, chol(Q_d), C) of :meth:`uavgym.effects.turbulence.DrydenTurbulence.discrete`.
+    (N, 12) at the times ``t0`` (N,) into ``x_out``, with the Dryden gust of the filter states ``dryden_state``
+    (N, 3, 2) held (:func:`dryden_gust`, sigma ``dryden_sigma`` (N, 3)); the filters moved one period on by this
+    period's noise ``dryden_noise`` (N, 3, 2) into ``dryden_out``; then at the times ``t1`` (N,), with the new
+    Dryden gust and the reference ``reference`` (N, 3, 3), :func:`observe` into ``truth`` (N, :data:`TRUTH_SIZE`),
+    the termination code (0 running, 1 non-finite, 2 |alpha| or |beta| beyond ``envelope[0]``, 3 airspeed below
+    ``envelope[1]``, 4 a body rate beyond ``envelope[2]``, 5 |mu| beyond ``envelope[3]``) and :func:`observation`
+    of the measurement into ``obs``. The per-copy arrays (leading N) come first, then the constants:
+
+    - ``effects`` = (T, step_time, fault_rate, fault_start, output_limit, (Phi, chol(Q_d), C)): the 1-cosine
+      gust's duration (s), the steps' instants (3,) (s), the erf fault's rates (3,) (1/s) and onset (s), the
+      output limits u_bar_1 (3,) (rad) and the Dryden filters
+      (:meth:`uavgym.effects.turbulence.DrydenTurbulence.discrete`); an effect the scenario lacks is there as
+      one that does nothing (zero amplitudes, filters and sigmas, steps at t = inf, limits inf);
+    - ``airframes`` = (P, K, Ji, P0, C0, (V_0, rho_0, T_0)): the simulated airframe's aerodynamic, throttle and
+      inverse-inertia constants, the controllers' model's aerodynamic and inertia constants and trim;
+    - ``observation_scales`` = (input_low, input_high, obs_scale, fine_scale) of :func:`observation`.
     """
     work, w, wind = np.empty((5, STATE_SIZE)), np.empty((2, FORCING_SIZE)), np.empty(3)
-    Phi, chol, C = dryden_filter
-    forcing_args, rhs_args = (wind, gust, duration, sines, steps, step_time, has_step), (applied, P, K, Ji)
+    duration, step_time, _, _, _, (Phi, chol, C) = effects
+    P, K, Ji, P0, C0, nominal = airframes
+    input_low, input_high, obs_scale, fine_scale = observation_scales
+    forcing_args, rhs_args = (wind, gust, duration, sines, steps, step_time), (applied, P, K, Ji)
     for i in range(x.shape[0]):
         for k in range(3):
             applied[i, k] = clip(command[i, k], limit[k])
             saturated[i, k] = abs(command[i, k]) >= limit[k]
-        dryden_gust(i, has_turbulence, dryden_state, dryden_sigma, C, wind)
+        dryden_gust(i, dryden_state, dryden_sigma, C, wind)
         for c in range(STATE_SIZE):
             x_out[i, c] = x[i, c]
         rk4(x_out[i], i, t0[i], period, substeps, work, w, forcing_args, rhs_args)
-        if has_turbulence:
-            dryden_period(i, dryden_state, dryden_noise, Phi, chol, dryden_out)
-        dryden_gust(i, has_turbulence, dryden_out, dryden_sigma, C, wind)
-        observe(x_out, i, t1[i], reference, forcing_args, rhs_args, fault, fault_rate, fault_start, has_fault,
-                output_limit, has_output_limit, noise, has_noise, P0, C0, nominal, work[0], w[0], truth)
+        dryden_period(i, dryden_state, dryden_noise, Phi, chol, dryden_out)
+        dryden_gust(i, dryden_out, dryden_sigma, C, wind)
+        observe(x_out, i, t1[i], reference, forcing_args, rhs_args, fault, noise, effects, (P0, C0, nominal), work[0],
+                w[0], truth)
         finite = True
         for c in range(12):
             finite = finite and math.isfinite(x_out[i, c])

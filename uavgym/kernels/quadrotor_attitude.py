@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from uavgym.effects import disturbances
 from uavgym.kernels import njit
 from uavgym.kernels.rk4 import make_rk4
 from uavgym.kernels.scalar import attitude_code, clip
@@ -48,25 +49,24 @@ def derivatives(x, w, out, i, args):
     out[5] = (w[2] - gz) / jz
 
 
+_sinusoid = njit(inline=True)(disturbances.sinusoid)
+_step_value = njit(inline=True)(disturbances.step_value)
+
+
 @njit
 def sinusoid(dist, i, t):
-    """d_i(t) = A_i sin(w_i t + phi_i) of copy ``i`` (``dist[i]`` rows: amplitude, angular frequency, phase)."""
-    return (
-        dist[i, 0, 0] * math.sin(dist[i, 1, 0] * t + dist[i, 2, 0]),
-        dist[i, 0, 1] * math.sin(dist[i, 1, 1] * t + dist[i, 2, 1]),
-        dist[i, 0, 2] * math.sin(dist[i, 1, 2] * t + dist[i, 2, 2]),
-    )
+    """d_i(t) = A_i sin(w_i t + phi_i) of copy ``i`` (``dist[i]`` rows: amplitude, angular frequency, phase;
+    :func:`uavgym.effects.disturbances.sinusoid`)."""
+    return (_sinusoid(dist[i, 0, 0], dist[i, 1, 0], dist[i, 2, 0], t),
+            _sinusoid(dist[i, 0, 1], dist[i, 1, 1], dist[i, 2, 1], t),
+            _sinusoid(dist[i, 0, 2], dist[i, 1, 2], dist[i, 2, 2], t))
 
 
 @njit
 def steps(step, step_time, i, t):
-    """The step heights ``step[i]`` from ``step_time`` on (the rule of
-    :class:`~uavgym.effects.disturbances.StepDisturbanceState`: ``t >= t_i - 1e-12``)."""
-    return (
-        step[i, 0] if t >= step_time[0] - 1e-12 else 0.0,
-        step[i, 1] if t >= step_time[1] - 1e-12 else 0.0,
-        step[i, 2] if t >= step_time[2] - 1e-12 else 0.0,
-    )
+    """The step heights ``step[i]`` from ``step_time`` on (:func:`uavgym.effects.disturbances.step_value`)."""
+    return (_step_value(step[i, 0], step_time[0], t), _step_value(step[i, 1], step_time[1], t),
+            _step_value(step[i, 2], step_time[2], t))
 
 
 @njit

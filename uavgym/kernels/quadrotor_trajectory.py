@@ -16,15 +16,20 @@ import math
 
 import numpy as np
 
+from uavgym.effects import disturbances
 from uavgym.kernels import njit
 from uavgym.kernels.rk4 import make_rk4
 from uavgym.kernels.scalar import attitude_code, clip
 
 
+_step_value = njit(inline=True)(disturbances.step_value)
+
+
 @njit(inline=True)
 def disturbance(t, out, i, args):
     """d1..d6 of copy ``i`` at time ``t`` into ``out`` (6,): ``PowerSinusoidSum.evaluate`` when ``has_dist``,
-    plus the step heights ``step[i]`` from ``step_time`` on when ``has_step`` (``t >= t_c - 1e-12``); nothing
+    plus the step heights ``step[i]`` from ``step_time`` on when ``has_step``
+    (:func:`uavgym.effects.disturbances.step_value`); nothing
     is written without either (the RK4's forcing, :func:`uavgym.kernels.rk4.make_rk4`).
 
     ``args`` = ``(dist, has_dist, step, step_time, has_step, amp, freq, phase, power, decay_amplitude,
@@ -50,7 +55,7 @@ def disturbance(t, out, i, args):
             out[c] = dist[i, 0, c] * total
     if has_step:
         for c in range(out.shape[0]):
-            height = step[i, c] if t >= step_time[c] - 1e-12 else 0.0
+            height = _step_value(step[i, c], step_time[c], t)
             out[c] = out[c] + height if has_dist else height
 
 
