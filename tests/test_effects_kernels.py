@@ -15,8 +15,8 @@ N = 64
 T = np.linspace(-1.0, 14.0, N)  # before, through and after each effect's onset
 
 
-def _reset(state):
-    state.reset([np.random.default_rng(i) for i in range(N)], range(N))
+def _reset(state, seed0=0):
+    state.reset([np.random.default_rng(seed0 + i) for i in range(N)], range(N))
     return state
 
 
@@ -24,13 +24,13 @@ def test_the_fixed_wing_forcing_is_the_gust_sinusoid_and_step_states():
     """:func:`effects_at` (gust, d2's sinusoids and steps) against the states' values."""
     gust = _reset(DiscreteGustState(DiscreteGust(amplitude_scale=(0.5, 1.5), start_range=(1.0, 5.0),
                                                  random_sign=True), N))
-    sines = [_reset(SinusoidalDisturbanceState(SinusoidalDisturbance((0.3, 0.2, 0.1), (1.0, 2.0, 0.5), (0.0, 1.0, 2.0),
-                                                                     amplitude_scale=(0.5, 1.5), random_phase=True), N))
-             for _ in range(2)]
+    sine = SinusoidalDisturbance((0.3, 0.2, 0.1), (1.0, 2.0, 0.5), (0.0, 1.0, 2.0), amplitude_scale=(0.5, 1.5),
+                                 random_phase=True)
+    sines = [_reset(SinusoidalDisturbanceState(sine, N), seed0) for seed0 in (0, N)]
     steps = _reset(StepDisturbanceState(StepDisturbance((0.3, -0.2, 0.1), time=(2.0, 7.0, 12.0)), N))
     wind = np.array([0.5, -0.25, 1.0])
     sine_params = np.stack([s.params for s in sines], 1)
-    args = (wind, gust.params, gust.spec.duration, sine_params, steps.params, steps.time.astype(float))
+    args = (wind, gust.params, gust.spec.duration, sine_params, steps.params, steps.time.astype(float), True)
     E = np.empty((N, fw_kernel.FORCING_SIZE))
     for i in range(N):
         fw_kernel.effects_at(T[i], E[i], i, args)
@@ -40,7 +40,7 @@ def test_the_fixed_wing_forcing_is_the_gust_sinusoid_and_step_states():
 
 
 def test_the_fixed_wing_fault_is_the_fault_state():
-    """The erf fault the kernel's truth writes (:func:`observe`, column 10-12) against the state's value."""
+    """The erf fault as the kernel compiles it (what :func:`observe` writes into the truth) against the state's value."""
     fault = _reset(ErfSensorFaultState(ErfSensorFault(amplitude_scale=(0.5, 2.0), random_sign=True, start=3.0), N))
     compiled = np.array([[fw_kernel._erf_fault(fault.params[i, k], fault.rate[k], fault.spec.start, T[i])
                           for k in range(3)] for i in range(N)])

@@ -345,7 +345,7 @@ def test_kernel_rk4_matches_the_integrator_over_the_numpy_derivatives():
     out, xd, work, w = x.copy(), np.empty_like(x), np.empty((5, 12)), np.empty((2, kernel.FORCING_SIZE))
     sine_params = np.stack([d.params for d in sines], 1)
     for i in range(n):  # the kernel's per-copy functions, called from Python
-        forcing_args = (held[i], gust.params, sc.gust.duration, sine_params, step.params, step.time.astype(float))
+        forcing_args = (held[i], gust.params, sc.gust.duration, sine_params, step.params, step.time.astype(float), True)
         kernel.rk4(out[i], i, t0[i], 0.01, 2, work, w, forcing_args, (u, P, K, Ji))
         kernel.derivatives(x[i], np.concatenate([held[i], 1e-3 * u[i]]), xd[i], i, (u, P, K, Ji))
     np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-10)

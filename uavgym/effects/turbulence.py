@@ -304,8 +304,8 @@ class CalmTurbulence:
         self.state, self.sigma = np.zeros((num_envs, 3, 2)), np.zeros((num_envs, 3))
 
     def compiled_period(self) -> tuple[np.ndarray, np.ndarray]:
-        """The period's noise and the array for the states after it: the zero states both times (a kernel
-        writes zeros into them)."""
+        """The period's noise and the array for the states after it: the zero states both times (what a kernel
+        writes into them, if it moves the calm filters at all, is zeros)."""
         return self.state, self.state
 
 

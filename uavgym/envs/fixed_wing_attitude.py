@@ -137,7 +137,8 @@ class FixedWingAttitudeBatch(PlantBatch):
         model, simulated, dryden = self.spec.model, self._simulated, self._dryden
         output_limit = np.full(3, np.inf) if sc.output_limit is None else np.asarray(sc.output_limit, dtype=float)
         # the kernels' constants (:func:`uavgym.kernels.fixed_wing_attitude.step`)
-        effects = (duration, step_time, fault_rate, fault_start, output_limit, (dryden.Phi, dryden.chol, dryden.C))
+        effects = (duration, step_time, steps is not None, fault_rate, fault_start, output_limit,
+                   (dryden.Phi, dryden.chol, dryden.C), self.turbulence is not None)
         airframes = (
             plant.aero_constants(simulated), plant.throttle_constants(simulated), plant.inverse_inertia(simulated),
             plant.aero_constants(sc.plant), inertia_constants(sc.plant),
@@ -188,8 +189,8 @@ class FixedWingAttitudeBatch(PlantBatch):
         c, dryden = self._per_copy, self._dryden
         noise = self.sensor_noise.value(self.t, rows) if self.sensor_noise is not None else self._no_noise[rows]
         out = np.empty((self.t[rows].shape[0], self._kernel.TRUTH_SIZE))
-        arrays = (self.x, self.last_input, self.t, self.reference(), dryden.state, dryden.sigma, c["gust"], self._sines,
-                  c["steps"], c["fault"])
+        arrays = (self.x, self.last_input, self.t, self.reference(), dryden.state, dryden.sigma, c["gust"],
+                  self._sines, c["steps"], c["fault"])
         with self._quiet():
             self._kernel.observe_batch(*(a[rows] for a in arrays), noise, out, *self._observe_constants)
         return out

@@ -105,9 +105,9 @@ def effects_at(s, E, i, args):
     :func:`uavgym.effects.turbulence.gust_shape`), and paper 001's d2 ``E[3:6]`` (rad/s^2), the sum of the
     sinusoids ``sines[i]`` (S, 3, 3) (rows amplitude, frequency, phase;
     :func:`uavgym.effects.disturbances.sinusoid`) plus the steps ``steps[i]`` from the instants ``step_time`` on
-    (:func:`uavgym.effects.disturbances.step_value`). ``args`` = ``(wind, gust, duration, sines, steps,
-    step_time)``."""
-    wind, gust, duration, sines, steps, step_time = args
+    (:func:`uavgym.effects.disturbances.step_value`) when ``has_step``. ``args`` = ``(wind, gust, duration, sines,
+    steps, step_time, has_step)``."""
+    wind, gust, duration, sines, steps, step_time, has_step = args
     z, on = _gust_phase(s, gust[i, 3], duration)
     shape = _gust_shape(z) if on else 0.0
     for k in range(3):
@@ -115,7 +115,7 @@ def effects_at(s, E, i, args):
         total = 0.0
         for j in range(sines.shape[1]):
             total = total + _sinusoid(sines[i, j, 0, k], sines[i, j, 1, k], sines[i, j, 2, k], s)
-        E[3 + k] = total + _step_value(steps[i, k], step_time[k], s)
+        E[3 + k] = total + _step_value(steps[i, k], step_time[k], s) if has_step else total
 
 
 rk4 = make_rk4(derivatives, STATE_SIZE, effects_at)
@@ -145,7 +145,7 @@ def dryden_gust(i, state, sigma, C, wind):
 
 
 @_inline
-def observe(x, i, t, reference, forcing_args, rhs_args, fault, noise, effects, model, xdot, E, out):
+def observe(x, i, t, reference, forcing_args, rhs_args, fault, noise, effects, airframes, xdot, E, out):
     """Truth and measurement of copy ``i`` at time ``t`` (s), state ``x[i]``, reference chi1d = ``reference[i, 0]``
     (its :meth:`~uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.truth` and
     :meth:`~uavgym.envs.fixed_wing_attitude.FixedWingAttitudeBatch.measurement`).
@@ -153,8 +153,9 @@ def observe(x, i, t, reference, forcing_args, rhs_args, fault, noise, effects, m
     ``forcing_args`` those of :func:`effects_at` (the Dryden gust held now), ``rhs_args`` = ``(u, P, K, Ji)`` those
     of :func:`derivatives` (the input ``u[i]`` held); ``fault[i]`` (3,) the erf fault's amplitudes
     (:func:`uavgym.effects.faults.erf_fault`); ``noise[i]`` (6,) the measurement noise now; ``effects`` those of
-    :func:`step` (the fault's rates and onset, the output limits); ``model`` = (P0, C0, (V_0, rho_0, T_0)): the
-    controllers' model (:class:`~uavgym.plants.fixed_wing_attitude_model.FixedWingModel`); ``xdot`` (12,) and
+    :func:`step` (the fault's rates and onset, the output limits) and ``airframes`` those of :func:`step` (of which
+    P0, C0 and (V_0, rho_0, T_0) are the controllers' model,
+    :class:`~uavgym.plants.fixed_wing_attitude_model.FixedWingModel`); ``xdot`` (12,) and
     ``E`` (:data:`FORCING_SIZE`,) scratch. Writes ``out[i]``
     (:data:`TRUTH_SIZE`,): chi1 (3), airspeed, gust (3), d2 injected (3), fault s (3), measured attitude
     sat1(chi1 + s) (3), d1 (3), lumped d2 (3), y = [sat1(chi1 + n1 + s), chi2 + n2] (6), 1.0 where
@@ -166,8 +167,8 @@ def observe(x, i, t, reference, forcing_args, rhs_args, fault, noise, effects, m
     :func:`uavgym.effects.turbulence.gust_shape_rate`, the Dryden gust being held).
     """
     gust, duration, u = forcing_args[1], forcing_args[2], rhs_args[0]
-    _, _, fault_rate, fault_start, output_limit, _ = effects
-    P0, C0, nominal = model
+    _, _, _, fault_rate, fault_start, output_limit, _, _ = effects
+    _, _, _, P0, C0, nominal = airframes
     effects_at(t, E, i, forcing_args)
     for k in range(3):
         out[i, 4 + k], out[i, 7 + k] = E[k], E[3 + k]
@@ -210,12 +211,12 @@ def observe_batch(x, u, t, reference, dryden_state, dryden_sigma, gust, sines, s
     filter states (:func:`dryden_gust`): the per-copy arrays (leading N) first, then the constants ``effects``
     and ``airframes`` of :func:`step`."""
     xdot, E, wind = np.empty(STATE_SIZE), np.empty(FORCING_SIZE), np.empty(3)
-    duration, step_time, _, _, _, (_, _, C) = effects
-    P, K, Ji, P0, C0, nominal = airframes
-    forcing_args, rhs_args = (wind, gust, duration, sines, steps, step_time), (u, P, K, Ji)
+    duration, step_time, has_step, _, _, _, (_, _, C), _ = effects
+    P, K, Ji, _, _, _ = airframes
+    forcing_args, rhs_args = (wind, gust, duration, sines, steps, step_time, has_step), (u, P, K, Ji)
     for i in range(x.shape[0]):
         dryden_gust(i, dryden_state, dryden_sigma, C, wind)
-        observe(x, i, t[i], reference, forcing_args, rhs_args, fault, noise, effects, (P0, C0, nominal), xdot, E, out)
+        observe(x, i, t[i], reference, forcing_args, rhs_args, fault, noise, effects, airframes, xdot, E, out)
 
 
 @_inline
@@ -250,39 +251,44 @@ def step(x, command, t0, t1, gust, sines, steps, dryden_state, dryden_noise, dry
 
     Per copy: the command (N, 3) saturated at ``limit`` (3,) and held; :data:`rk4` from the states ``x``
     (N, 12) at the times ``t0`` (N,) into ``x_out``, with the Dryden gust of the filter states ``dryden_state``
-    (N, 3, 2) held (:func:`dryden_gust`, sigma ``dryden_sigma`` (N, 3)); the filters moved one period on by this
-    period's noise ``dryden_noise`` (N, 3, 2) into ``dryden_out``; then at the times ``t1`` (N,), with the new
-    Dryden gust and the reference ``reference`` (N, 3, 3), :func:`observe` into ``truth`` (N, :data:`TRUTH_SIZE`),
-    the termination code (0 running, 1 non-finite, 2 |alpha| or |beta| beyond ``envelope[0]``, 3 airspeed below
-    ``envelope[1]``, 4 a body rate beyond ``envelope[2]``, 5 |mu| beyond ``envelope[3]``) and :func:`observation`
-    of the measurement into ``obs``. The per-copy arrays (leading N) come first, then the constants:
+    (N, 3, 2) held (:func:`dryden_gust`, sigma ``dryden_sigma`` (N, 3)); with turbulence the filters moved one
+    period on by this period's noise ``dryden_noise`` (N, 3, 2) into ``dryden_out``; then at the times ``t1``
+    (N,), with the new Dryden gust and the reference ``reference`` (N, 3, 3), :func:`observe` into ``truth``
+    (N, :data:`TRUTH_SIZE`), the termination code (0 running, 1 non-finite, 2 |alpha| or |beta| beyond
+    ``envelope[0]``, 3 airspeed below ``envelope[1]``, 4 a body rate beyond ``envelope[2]``, 5 |mu| beyond
+    ``envelope[3]``) and :func:`observation` of the measurement into ``obs``. The per-copy arrays (leading N)
+    come first, then the constants:
 
-    - ``effects`` = (T, step_time, fault_rate, fault_start, output_limit, (Phi, chol(Q_d), C)): the 1-cosine
-      gust's duration (s), the steps' instants (3,) (s), the erf fault's rates (3,) (1/s) and onset (s), the
-      output limits u_bar_1 (3,) (rad) and the Dryden filters
+    - ``effects`` = (T, step_time, has_step, fault_rate, fault_start, output_limit, (Phi, chol(Q_d), C),
+      has_turbulence): the 1-cosine gust's duration (s), the steps' instants (3,) (s), the erf fault's rates
+      (3,) (1/s) and onset (s), the output limits u_bar_1 (3,) (rad) and the Dryden filters
       (:meth:`uavgym.effects.turbulence.DrydenTurbulence.discrete`); an effect the scenario lacks is there as
-      one that does nothing (zero amplitudes, filters and sigmas, steps at t = inf, limits inf);
+      one that does nothing (zero amplitudes, filters and sigmas, steps at t = inf, limits inf), and the steps and
+      the filters, which would cost time at every RK4 stage or period, are skipped without ``has_step`` and
+      ``has_turbulence``;
     - ``airframes`` = (P, K, Ji, P0, C0, (V_0, rho_0, T_0)): the simulated airframe's aerodynamic, throttle and
       inverse-inertia constants, the controllers' model's aerodynamic and inertia constants and trim;
     - ``observation_scales`` = (input_low, input_high, obs_scale, fine_scale) of :func:`observation`.
     """
-    work, w, wind = np.empty((5, STATE_SIZE)), np.empty((2, FORCING_SIZE)), np.empty(3)
-    duration, step_time, _, _, _, (Phi, chol, C) = effects
-    P, K, Ji, P0, C0, nominal = airframes
+    work, w, wind = np.empty((5, STATE_SIZE)), np.empty((2, FORCING_SIZE)), np.zeros(3)
+    duration, step_time, has_step, _, _, _, (Phi, chol, C), has_turbulence = effects
+    P, K, Ji, _, _, _ = airframes
     input_low, input_high, obs_scale, fine_scale = observation_scales
-    forcing_args, rhs_args = (wind, gust, duration, sines, steps, step_time), (applied, P, K, Ji)
+    forcing_args, rhs_args = (wind, gust, duration, sines, steps, step_time, has_step), (applied, P, K, Ji)
     for i in range(x.shape[0]):
         for k in range(3):
             applied[i, k] = clip(command[i, k], limit[k])
             saturated[i, k] = abs(command[i, k]) >= limit[k]
-        dryden_gust(i, dryden_state, dryden_sigma, C, wind)
+        if has_turbulence:  # else the gust stays 0
+            dryden_gust(i, dryden_state, dryden_sigma, C, wind)
         for c in range(STATE_SIZE):
             x_out[i, c] = x[i, c]
         rk4(x_out[i], i, t0[i], period, substeps, work, w, forcing_args, rhs_args)
-        dryden_period(i, dryden_state, dryden_noise, Phi, chol, dryden_out)
-        dryden_gust(i, dryden_out, dryden_sigma, C, wind)
-        observe(x_out, i, t1[i], reference, forcing_args, rhs_args, fault, noise, effects, (P0, C0, nominal), work[0],
-                w[0], truth)
+        if has_turbulence:
+            dryden_period(i, dryden_state, dryden_noise, Phi, chol, dryden_out)
+            dryden_gust(i, dryden_out, dryden_sigma, C, wind)
+        observe(x_out, i, t1[i], reference, forcing_args, rhs_args, fault, noise, effects, airframes, work[0], w[0],
+                truth)
         finite = True
         for c in range(12):
             finite = finite and math.isfinite(x_out[i, c])
