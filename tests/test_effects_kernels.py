@@ -42,7 +42,7 @@ def test_the_fixed_wing_forcing_is_the_gust_sinusoid_and_step_states():
 def test_the_fixed_wing_fault_is_the_fault_state():
     """The erf fault as the kernel compiles it (what :func:`observe` writes into the truth) against the state's value."""
     fault = _reset(ErfSensorFaultState(ErfSensorFault(amplitude_scale=(0.5, 2.0), random_sign=True, start=3.0), N))
-    compiled = np.array([[fw_kernel._erf_fault(fault.params[i, k], fault.rate[k], fault.spec.start, T[i])
+    compiled = np.array([[fw_kernel.faults.erf_fault(fault.params[i, k], fault.rate[k], fault.spec.start, T[i])
                           for k in range(3)] for i in range(N)])
     assert compiled.tobytes() == fault.value(T).tobytes()
     assert np.count_nonzero(compiled) == 3 * np.count_nonzero(T > 3.0)
@@ -55,3 +55,19 @@ def test_the_attitude_disturbance_is_the_sinusoid_and_step_states():
     compiled = np.array([attitude_kernel.disturbance(sine.params, True, steps.params, steps.time, True, i, T[i])
                          for i in range(N)])
     assert compiled.tobytes() == (sine.value(T) + steps.value(T)).tobytes()
+
+
+def test_per_copy_compiles_a_modules_own_functions_once():
+    """:func:`uavgym.kernels.per_copy`: the module's own functions (not what it imports, not its cached
+    constants), each the same source compiled for one copy; one namespace per module."""
+    from uavgym import kernels
+    from uavgym.effects import disturbances
+
+    compiled = kernels.per_copy(disturbances)
+    assert kernels.per_copy(disturbances) is compiled
+    if not kernels.enabled():
+        assert compiled is disturbances
+        return
+    assert kernels.python_of(compiled.sinusoid) is disturbances.sinusoid
+    assert not hasattr(compiled, "dataclass") and not hasattr(compiled, "SinusoidalDisturbance")
+    assert compiled.sinusoid(0.3, 2.0, 0.5, 1.25) == disturbances.sinusoid(0.3, 2.0, 0.5, 1.25)

@@ -19,6 +19,7 @@ import os
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 from pathlib import Path
+from types import FunctionType, ModuleType
 from typing import Callable
 
 ENV_VAR = "UAVGYM_NUMBA"
@@ -101,6 +102,23 @@ def njit(fn: Callable | None = None, *, inline: bool = False) -> Callable:
     _stamp_caches_with_every_source()
     return numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy",
                       inline="always" if inline else "never")(fn)
+
+
+@lru_cache(maxsize=None)
+def per_copy(module: ModuleType) -> ModuleType:
+    """The functions of ``module`` (those it defines) compiled for one copy and inlined into their compiled
+    callers (:func:`njit` with ``inline=True``), as a module a kernel calls them through: ``plant =
+    per_copy(plants.fixed_wing_attitude)``, then ``plant.rates(...)`` inside a kernel. For the elementwise
+    functions of the plants' and effects' modules (floats or equal-shaped arrays), which numpy runs on whole
+    batches and a kernel per copy: one source for both paths. Each is compiled on its first compiled call
+    only. With kernels off, ``module`` itself (the same functions, run by Python)."""
+    if not enabled():
+        return module
+    compiled = ModuleType(f"{module.__name__} (per copy)", module.__doc__)
+    for name, value in vars(module).items():
+        if isinstance(value, FunctionType) and value.__module__ == module.__name__:
+            setattr(compiled, name, njit(value, inline=True))
+    return compiled
 
 
 def python_of(kernel: Callable) -> Callable:

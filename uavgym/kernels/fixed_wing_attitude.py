@@ -4,7 +4,8 @@ The physics is not written here. The elementwise functions of :mod:`uavgym.plant
 (:func:`~uavgym.plants.fixed_wing_attitude.relative_wind`, :func:`~uavgym.plants.fixed_wing_attitude.wind_axis_angles`,
 :func:`~uavgym.plants.fixed_wing_attitude.throttle`, :func:`~uavgym.plants.fixed_wing_attitude.rates`,
 :func:`~uavgym.plants.fixed_wing_attitude.isa_density`) and of :mod:`uavgym.plants.fixed_wing_attitude_model` (the nominal
-model's ``*_terms``) are compiled for one copy as they stand; numpy runs the same functions on batches. So are
+model's ``*_terms``) are compiled for one copy as they stand (:func:`uavgym.kernels.per_copy`: this module calls
+them as ``plant.rates``, ``model.f1_terms``, ...); numpy runs the same functions on batches. So are
 the effects' (:mod:`uavgym.effects`: the 1-cosine gust, d2's sinusoids and step, the erf sensor fault, one
 period of the Dryden filters and their gust), which their numpy states run on batches. What this module adds,
 per copy: the effects summed into the forcing, the right-hand side and the forcing of the one RK4 of the kernels
@@ -26,38 +27,25 @@ import math
 
 import numpy as np
 
-from uavgym.effects import disturbances, faults, turbulence
-from uavgym.kernels import enabled, njit
+from uavgym.effects import disturbances as _disturbances
+from uavgym.effects import faults as _faults
+from uavgym.effects import turbulence as _turbulence
+from uavgym.kernels import enabled, njit, per_copy
 from uavgym.kernels.rk4 import make_rk4
 from uavgym.kernels.scalar import clip
-from uavgym.plants import fixed_wing_attitude as plant
-from uavgym.plants import fixed_wing_attitude_model as model
-
+from uavgym.plants import fixed_wing_attitude as _plant
+from uavgym.plants import fixed_wing_attitude_model as _model
 
 _inline = njit(inline=True)
-_relative_wind = _inline(plant.relative_wind)
-_wind_axis_angles = _inline(plant.wind_axis_angles)
-_wind_angle_rates = _inline(plant.wind_angle_rates)
-_throttle = _inline(plant.throttle)
-_rates = _inline(plant.rates)
-_isa_density = _inline(plant.isa_density)
-_g1_terms = _inline(model.g1_terms)
-_f1_terms = _inline(model.f1_terms)
-_aero_moment_terms = _inline(model.aero_moment_terms)
-_f2_terms = _inline(model.f2_terms)
-_gust_phase = _inline(turbulence.gust_phase)
-_gust_shape = _inline(turbulence.gust_shape)
-_gust_shape_rate = _inline(turbulence.gust_shape_rate)
-_dryden_filter = _inline(turbulence.dryden_filter)
-_dryden_output = _inline(turbulence.dryden_output)
-_sinusoid = _inline(disturbances.sinusoid)
-_step_value = _inline(disturbances.step_value)
-_erf_fault = _inline(faults.erf_fault)
+plant, model = per_copy(_plant), per_copy(_model)
+"""The plant's and the controllers' model's elementwise functions, compiled per copy."""
+disturbances, faults, turbulence = per_copy(_disturbances), per_copy(_faults), per_copy(_turbulence)
+"""The effects' elementwise functions, compiled per copy."""
 
 if enabled():
     from numba.extending import overload
 
-    @overload(faults.erf)
+    @overload(_faults.erf)
     def _compiled_erf(x):
         """Compiled, :func:`uavgym.effects.faults.erf` of a float is :func:`math.erf` (what it computes in numpy)."""
         return lambda x: math.erf(x)
@@ -88,10 +76,11 @@ def derivatives(x, E, out, i, args):
     cosines and sines) and (sin phi, cos phi, sin theta, cos theta)."""
     moment, P, K, Ji = args
     phi, theta = x[6], x[7]
-    air = _relative_wind(x[3], x[4], x[5], E[0], E[1], E[2])
+    air = plant.relative_wind(x[3], x[4], x[5], E[0], E[1], E[2])
     va, alpha, beta, ca, sa, cb, sb = air
-    r = _rates(x[3], x[4], x[5], phi, theta, x[8], x[9], x[10], x[11], moment[i, 0], moment[i, 1], moment[i, 2],
-               E[3], E[4], E[5], va, alpha, beta, ca, sa, cb, sb, _throttle(va, K), _isa_density(-x[2]), P, Ji)
+    r = plant.rates(x[3], x[4], x[5], phi, theta, x[8], x[9], x[10], x[11], moment[i, 0], moment[i, 1],
+                    moment[i, 2], E[3], E[4], E[5], va, alpha, beta, ca, sa, cb, sb, plant.throttle(va, K),
+                    plant.isa_density(-x[2]), P, Ji)
     for c in range(12):
         out[c] = r[c]
     return air, (np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta))
@@ -108,14 +97,14 @@ def effects_at(s, E, i, args):
     (:func:`uavgym.effects.disturbances.step_value`) when ``has_step``. ``args`` = ``(wind, gust, duration, sines,
     steps, step_time, has_step)``."""
     wind, gust, duration, sines, steps, step_time, has_step = args
-    z, on = _gust_phase(s, gust[i, 3], duration)
-    shape = _gust_shape(z) if on else 0.0
+    z, on = turbulence.gust_phase(s, gust[i, 3], duration)
+    shape = turbulence.gust_shape(z) if on else 0.0
     for k in range(3):
         E[k] = wind[k] + gust[i, k] * shape
         total = 0.0
         for j in range(sines.shape[1]):
-            total = total + _sinusoid(sines[i, j, 0, k], sines[i, j, 1, k], sines[i, j, 2, k], s)
-        E[3 + k] = total + _step_value(steps[i, k], step_time[k], s) if has_step else total
+            total = total + disturbances.sinusoid(sines[i, j, 0, k], sines[i, j, 1, k], sines[i, j, 2, k], s)
+        E[3 + k] = total + disturbances.step_value(steps[i, k], step_time[k], s) if has_step else total
 
 
 rk4 = make_rk4(derivatives, STATE_SIZE, effects_at)
@@ -131,8 +120,8 @@ def dryden_period(i, state, noise, Phi, chol, out):
     into ``out``, unit noise ``noise`` (N, 3, 2), per axis Phi ``Phi`` and chol(Q_d) ``chol`` (3, 2, 2)."""
     for a in range(3):
         for j in range(2):
-            out[i, a, j] = _dryden_filter(Phi[a, j, 0], Phi[a, j, 1], chol[a, j, 0], chol[a, j, 1], state[i, a, 0],
-                                          state[i, a, 1], noise[i, a, 0], noise[i, a, 1])
+            out[i, a, j] = turbulence.dryden_filter(Phi[a, j, 0], Phi[a, j, 1], chol[a, j, 0], chol[a, j, 1],
+                                                    state[i, a, 0], state[i, a, 1], noise[i, a, 0], noise[i, a, 1])
 
 
 @_inline
@@ -141,7 +130,7 @@ def dryden_gust(i, state, sigma, C, wind):
     ``C`` (3, 2) (:func:`uavgym.effects.turbulence.dryden_output`, as
     :meth:`uavgym.effects.turbulence.DrydenTurbulenceState.value`)."""
     for a in range(3):
-        wind[a] = _dryden_output(sigma[i, a], C[a, 0], C[a, 1], state[i, a, 0], state[i, a, 1])
+        wind[a] = turbulence.dryden_output(sigma[i, a], C[a, 0], C[a, 1], state[i, a, 0], state[i, a, 1])
 
 
 @_inline
@@ -173,25 +162,25 @@ def observe(x, i, t, reference, forcing_args, rhs_args, fault, noise, effects, a
     for k in range(3):
         out[i, 4 + k], out[i, 7 + k] = E[k], E[3 + k]
     (va, alpha, beta, ca, sa, cb, sb), (sf, cf, st, ct) = derivatives(x[i], E, xdot, i, rhs_args)
-    mu, _ = _wind_axis_angles(ca, sa, cb, sb, sf, cf, st, ct)
+    mu, _ = plant.wind_axis_angles(ca, sa, cb, sb, sf, cf, st, ct)
     out[i, 0], out[i, 1], out[i, 2], out[i, 3] = alpha, beta, mu, va
-    z, on = _gust_phase(t, gust[i, 3], duration)
-    rate = _gust_shape_rate(z, duration) if on else 0.0
+    z, on = turbulence.gust_phase(t, gust[i, 3], duration)
+    rate = turbulence.gust_shape_rate(z, duration) if on else 0.0
     gu, gv, gw = gust[i, 0] * rate, gust[i, 1] * rate, gust[i, 2] * rate
-    chi1_dot = _wind_angle_rates(x[i, 3] - E[0], x[i, 4] - E[1], x[i, 5] - E[2], xdot[3] - gu, xdot[4] - gv,
-                                 xdot[5] - gw, va, ca, sa, cb, sb, sf, cf, st, ct, xdot[6], xdot[7])
+    chi1_dot = plant.wind_angle_rates(x[i, 3] - E[0], x[i, 4] - E[1], x[i, 5] - E[2], xdot[3] - gu, xdot[4] - gv,
+                                      xdot[5] - gw, va, ca, sa, cb, sb, sf, cf, st, ct, xdot[6], xdot[7])
     pr, qr, rr = x[i, 9], x[i, 10], x[i, 11]
-    f1 = _f1_terms(alpha, beta, mu, nominal[0], nominal[1], nominal[2], 0.0, P0)
-    g00, g02, g10, g12, g20, g22 = _g1_terms(alpha, beta)
+    f1 = model.f1_terms(alpha, beta, mu, nominal[0], nominal[1], nominal[2], 0.0, P0)
+    g00, g02, g10, g12, g20, g22 = model.g1_terms(alpha, beta)
     # g1 chi2 and g2 u as full matrix products, zero and unit entries included (as g1(chi1) @ chi2 and g2 @ u)
     g1chi2 = ((g00 * pr + 1.0 * qr) + g02 * rr, (g10 * pr + 0.0 * qr) + g12 * rr, (g20 * pr + 0.0 * qr) + g22 * rr)
-    La, Ma, Na = _aero_moment_terms(alpha, beta, pr, qr, rr, nominal[0], nominal[1], P0)
-    f2 = _f2_terms(pr, qr, rr, La, Ma, Na, C0)
+    La, Ma, Na = model.aero_moment_terms(alpha, beta, pr, qr, rr, nominal[0], nominal[1], P0)
+    f2 = model.f2_terms(pr, qr, rr, La, Ma, Na, C0)
     u0, u1, u2 = u[i, 0], u[i, 1], u[i, 2]
     g2u = ((C0[2] * u0 + 0.0 * u1) + C0[3] * u2, (0.0 * u0 + C0[6] * u1) + 0.0 * u2,
            (C0[3] * u0 + 0.0 * u1) + C0[8] * u2)
     for k in range(3):
-        s = _erf_fault(fault[i, k], fault_rate[k], fault_start, t)
+        s = faults.erf_fault(fault[i, k], fault_rate[k], fault_start, t)
         out[i, 10 + k] = s
         seen = out[i, k] + s
         out[i, 13 + k] = clip(seen, output_limit[k])

@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from uavgym.effects import disturbances
-from uavgym.kernels import njit
+from uavgym.effects import disturbances as _disturbances
+from uavgym.kernels import njit, per_copy
 from uavgym.kernels.rk4 import make_rk4
 from uavgym.kernels.scalar import attitude_code, clip
 
@@ -49,24 +49,25 @@ def derivatives(x, w, out, i, args):
     out[5] = (w[2] - gz) / jz
 
 
-_sinusoid = njit(inline=True)(disturbances.sinusoid)
-_step_value = njit(inline=True)(disturbances.step_value)
+disturbances = per_copy(_disturbances)
+"""The disturbances' elementwise functions, compiled per copy."""
 
 
 @njit
 def sinusoid(dist, i, t):
     """d_i(t) = A_i sin(w_i t + phi_i) of copy ``i`` (``dist[i]`` rows: amplitude, angular frequency, phase;
     :func:`uavgym.effects.disturbances.sinusoid`)."""
-    return (_sinusoid(dist[i, 0, 0], dist[i, 1, 0], dist[i, 2, 0], t),
-            _sinusoid(dist[i, 0, 1], dist[i, 1, 1], dist[i, 2, 1], t),
-            _sinusoid(dist[i, 0, 2], dist[i, 1, 2], dist[i, 2, 2], t))
+    return (disturbances.sinusoid(dist[i, 0, 0], dist[i, 1, 0], dist[i, 2, 0], t),
+            disturbances.sinusoid(dist[i, 0, 1], dist[i, 1, 1], dist[i, 2, 1], t),
+            disturbances.sinusoid(dist[i, 0, 2], dist[i, 1, 2], dist[i, 2, 2], t))
 
 
 @njit
 def steps(step, step_time, i, t):
     """The step heights ``step[i]`` from ``step_time`` on (:func:`uavgym.effects.disturbances.step_value`)."""
-    return (_step_value(step[i, 0], step_time[0], t), _step_value(step[i, 1], step_time[1], t),
-            _step_value(step[i, 2], step_time[2], t))
+    return (disturbances.step_value(step[i, 0], step_time[0], t),
+            disturbances.step_value(step[i, 1], step_time[1], t),
+            disturbances.step_value(step[i, 2], step_time[2], t))
 
 
 @njit

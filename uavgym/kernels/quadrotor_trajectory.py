@@ -16,13 +16,14 @@ import math
 
 import numpy as np
 
-from uavgym.effects import disturbances
-from uavgym.kernels import njit
+from uavgym.effects import disturbances as _disturbances
+from uavgym.kernels import njit, per_copy
 from uavgym.kernels.rk4 import make_rk4
 from uavgym.kernels.scalar import attitude_code, clip
 
 
-_step_value = njit(inline=True)(disturbances.step_value)
+disturbances = per_copy(_disturbances)
+"""The disturbances' elementwise functions, compiled per copy."""
 
 
 @njit(inline=True)
@@ -55,7 +56,7 @@ def disturbance(t, out, i, args):
             out[c] = dist[i, 0, c] * total
     if has_step:
         for c in range(out.shape[0]):
-            height = _step_value(step[i, c], step_time[c], t)
+            height = disturbances.step_value(step[i, c], step_time[c], t)
             out[c] = out[c] + height if has_dist else height
 
 
