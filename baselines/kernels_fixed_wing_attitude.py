@@ -15,12 +15,10 @@ functions against the C library's, ``np.linalg.solve``'s pivoted LU against the 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from baselines.command_filter import first_order_step
-from uavgym.kernels import njit
+from uavgym.kernels import libm, njit
 from uavgym.kernels.scalar import sign
 from uavgym.plants import fixed_wing_attitude_model as model
 
@@ -111,7 +109,7 @@ def rbf_basis(z1, z2, centres, width, phi, j):
     """phi_k = exp(-||(z1, z2) - c_k||^2 / b^2) over the centres (K, 2), into row ``j`` of ``phi`` (3, K)."""
     for k in range(centres.shape[0]):
         d = (z1 - centres[k, 0]) ** 2 + (z2 - centres[k, 1]) ** 2
-        phi[j, k] = math.exp(-d / width**2)
+        phi[j, k] = libm.exp(-d / width**2)
 
 
 @njit
@@ -251,7 +249,7 @@ def observer_backstepping_act(
             alpha, alpha_dot, S[i, ALPHA, j] = _first_order_step(S[i, ALPHA, j], alpha_d[j], params[EPS_ALPHA],
                                                                  params[DECAY])
             e2 = (c2[j] - alpha) - S[i, XI2, j]
-            smooth = math.tanh(e2 / params[EPS])
+            smooth = libm.tanh(e2 / params[EPS])
             v[j] = (((((-F2[j] - params[KE2] * e2) - G1te1[j]) + alpha_dot) - params[TAU2] * S[i, XI2, j])
                     - params[C2] * eo2[j]) - S[i, DELTA, j] * smooth
             S[i, DELTA, j] = S[i, DELTA, j] + dt * params[DELTA_GAIN] * (e2 * smooth - params[DELTA_LEAK] * S[i, DELTA, j])

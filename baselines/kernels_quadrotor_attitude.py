@@ -13,9 +13,7 @@ this sums the three products left to right).
 
 from __future__ import annotations
 
-import math
-
-from uavgym.kernels import njit
+from uavgym.kernels import libm, njit
 from uavgym.kernels.scalar import clip as saturate, sign
 
 # layout of the ``params`` vector (see FiniteTimeBackstepping._kernel_args)
@@ -38,7 +36,7 @@ def signed_power(x, power):
 @njit
 def signed_sqrt(x):
     """[x]^(1/2) (numpy computes ``|x| ** 0.5`` as a square root)."""
-    return sign(x) * math.sqrt(abs(x))
+    return sign(x) * libm.sqrt(abs(x))
 
 
 @njit
@@ -83,8 +81,8 @@ def backstepping_act(
         fresh[i] = False
         phi, theta = y[i, 0], y[i, 1]
         wp, wq, wr = y[i, 3], y[i, 4], y[i, 5]
-        sp, cp = math.sin(phi), math.cos(phi)
-        st, ct, tt = math.sin(theta), math.cos(theta), math.tan(theta)
+        sp, cp = libm.sin(phi), libm.cos(phi)
+        st, ct, tt = libm.sin(theta), libm.cos(theta), libm.tan(theta)
         # W(Theta) (euler_rate_matrix); its first row is (1, sp tt, cp tt), W[1, 0] = W[2, 0] = 0
         w01, w02, w11, w12, w21, w22 = sp * tt, cp * tt, cp, -sp, sp / ct, cp / ct
         z1x, z1y, z1z = y[i, 0] - ref[i, 0, 0], y[i, 1] - ref[i, 0, 1], y[i, 2] - ref[i, 0, 2]

@@ -14,9 +14,7 @@ physical input (the equations: the class docstring of :class:`~baselines.quadrot
 
 from __future__ import annotations
 
-import math
-
-from uavgym.kernels import njit
+from uavgym.kernels import libm, njit
 
 NO_THRUST = -1
 """``thrust`` when no channel is the thrust of (33)."""
@@ -85,7 +83,7 @@ def predictor_ude_act(
             r_head[i] = 0
             w_head[i] = 0
         if thrust != NO_THRUST:
-            cos_tilt = math.cos(y[i, 0]) * math.cos(y[i, 1])
+            cos_tilt = libm.cos(y[i, 0]) * libm.cos(y[i, 1])
             tilt[i] = min_tilt if cos_tilt < min_tilt else cos_tilt  # np.maximum: a NaN stays NaN
         for c in range(m):
             pos, vel = y[i, pos_idx[c]], y[i, rate_idx[c]]

@@ -33,11 +33,9 @@ copy cost about what numpy's vectorised ones do (~4 ms an act either way), the r
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from uavgym.kernels import njit
+from uavgym.kernels import libm, njit
 from uavgym.kernels.quadrotor_trajectory import wrap_angle
 from uavgym.kernels.scalar import clip, sign
 
@@ -67,7 +65,7 @@ NUM_PARAMS = 13
 def power(x, a):
     """x ** a for x >= 0 as numpy computes it for a scalar exponent: a square root for a = 0.5, else ``pow``."""
     if a == 0.5:
-        return math.sqrt(x)
+        return libm.sqrt(x)
     return x**a
 
 
@@ -133,7 +131,7 @@ def evbssm(e, e_dot, r_ddot, g):
     """EVBSSM's v, one channel (:class:`~baselines.quadrotor_trajectory.rivals.EVBSSMLaw`)."""
     c1, c2, k, delta0, a, p, phi = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
     s = e_dot + c1 * e
-    n = delta0 + (1.0 - delta0) * math.exp(-a * power(abs(s), p))
+    n = delta0 + (1.0 - delta0) * libm.exp(-a * power(abs(s), p))
     return r_ddot - c1 * e_dot - e - c2 * s - k / n * clip(s / phi, 1.0)
 
 
@@ -142,14 +140,14 @@ def clbs(e, e_dot, r_ddot, rho0, t, g):
     """CLBS's v, one channel, at time ``t`` of the funnel started at rho0
     (:class:`~baselines.quadrotor_trajectory.rivals.CLBSLaw`; g[6] is the clip of |e / rho|)."""
     c1, c2, rho_inf, rate, xi_limit = g[0], g[1], g[2], g[3], g[6]
-    decay = math.exp(-rate * t)
+    decay = libm.exp(-rate * t)
     span = rho0 - rho_inf
     rho = span * decay + rho_inf
     rho_dot = -rate * span * decay
     rho_ddot = rate * rate * span * decay
     xi = clip(e / rho, xi_limit)
     one = 1.0 - xi * xi
-    eps = math.atanh(xi)
+    eps = libm.atanh(xi)
     xi_dot = (e_dot - xi * rho_dot) / rho
     ed_d = xi * rho_dot - c1 * rho * one * eps
     ed_d_dot = (xi_dot * rho_dot + xi * rho_ddot
@@ -217,8 +215,8 @@ def observe(i, start, y, last_input, params, og, xi, estimate, previous):
         ix, iy, iz = params[IX], params[IY], params[IZ]
         phi, theta, psi = previous[i, 3], previous[i, 4], previous[i, 5]
         p, q, rr = previous[i, 9], previous[i, 10], previous[i, 11]
-        cp, ct, cy = math.cos(phi), math.cos(theta), math.cos(psi)
-        sp, st, sy = math.sin(phi), math.sin(theta), math.sin(psi)
+        cp, ct, cy = libm.cos(phi), libm.cos(theta), libm.cos(psi)
+        sp, st, sy = libm.sin(phi), libm.sin(theta), libm.sin(psi)
         a = u1 / params[MASS]
         f = (a * (cp * st * cy + sp * sy), a * (cp * st * sy - sp * cy), a * (cp * ct) - params[GRAVITY],
              u2 / ix + (iy - iz) / ix * q * rr, u3 / iy + (iz - ix) / iy * p * rr, u4 / iz + (ix - iy) / iz * p * q)
@@ -230,7 +228,7 @@ def observe(i, start, y, last_input, params, og, xi, estimate, previous):
         if start:
             xi[i, c] = v
         sigma = v - xi[i, c]
-        d = (iota * sigma + zeta * math.tanh(eta * sigma / (abs(sigma) + beta))
+        d = (iota * sigma + zeta * libm.tanh(eta * sigma / (abs(sigma) + beta))
              + k_l * signed_power(sigma, l) + k_r * signed_power(sigma, r))
         estimate[i, c] = 0.0 if start else d
     for c in range(12):
@@ -300,11 +298,11 @@ def dual_loop_act(law, has_observer, y, ref, t, last_input, first, fresh, params
 
         # 2. decoupling
         psi_d = ref[i, 0, 3]
-        cy, sy = math.cos(psi_d), math.sin(psi_d)
-        theta_d = math.atan((u[0] * cy + u[1] * sy) / u[2])
-        phi_d = math.atan(math.cos(theta_d) * (u[0] * sy - u[1] * cy) / u[2])
+        cy, sy = libm.cos(psi_d), libm.sin(psi_d)
+        theta_d = libm.atan((u[0] * cy + u[1] * sy) / u[2])
+        phi_d = libm.atan(libm.cos(theta_d) * (u[0] * sy - u[1] * cy) / u[2])
         tilt = (clip(phi_d, max_tilt), clip(theta_d, max_tilt))
-        thrust = u[2] / (math.cos(tilt[0]) * math.cos(tilt[1]))
+        thrust = u[2] / (libm.cos(tilt[0]) * libm.cos(tilt[1]))
 
         # 3. attitude-command filter
         for k in range(2):

@@ -13,12 +13,10 @@ rate is :func:`uavgym.kernels.slung_load.derivatives`, the plant's compiled clos
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from baselines import slung_load
-from uavgym.kernels import njit
+from uavgym.kernels import libm, njit
 from uavgym.kernels.slung_load import derivatives
 
 OBSERVERS = {None: 0, "cfo": 1, "eso": 2}
@@ -111,7 +109,7 @@ def energy_anti_swing_act(y, ref, last_input, first, fresh, params, kind, zero_s
         start = fresh[i] or first[i]
         fresh[i] = False
         a, b, ad, bd = y[i, 3], y[i, 4], y[i, 8], y[i, 9]
-        sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
+        sa, ca, sb, cb = libm.sin(a), libm.cos(a), libm.sin(b), libm.cos(b)
         if kind != NO_OBSERVER:
             if not start:
                 propagate(i, kind, z1h, z2h, z0, z3h, e1h, e2h, G, previous, last_input, params, xs, rate)

@@ -244,18 +244,20 @@ for spec in PLANTS:
         batch = resolve(spec.env).batch_type(next(iter(importlib.import_module(spec.scenarios).SCENARIOS.values())), 2)
         batch.reset([np.random.default_rng(0), np.random.default_rng(1)], [0, 1])
         batch.x[:] = [[1e300], [1e200]]
-        assert batch.step(np.tile(batch.input_center, (2, 1))).code.tolist() == [1, 1], spec.name
+        code = batch.step(np.tile(batch.input_center, (2, 1))).code
+        assert (code > 0).all(), spec.name  # non-finite (1), or out of the envelope where the state stays finite
 """
 
 
 def test_a_kernel_run_as_python_diverges_as_quietly_as_compiled():
     """run_kernel runs a kernel's Python source (UAVGYM_NUMBA=0, a fresh process) with numpy's floating-point
-    warnings off, as a compiled kernel has none: a diverging copy gives inf and nan and ends its episode."""
+    warnings off, as a compiled kernel has none, and the kernels' ``libm`` gives NaN or inf where Python's math
+    raises: a diverging copy of every plant gives inf and nan and ends its episode."""
     import os
     import pathlib
     import subprocess
     import sys
 
     root = str(pathlib.Path(__file__).resolve().parents[1])
-    source = _DIVERGING_AS_PYTHON.format(root=root, names=("quadrotor_attitude", "fixed_wing_attitude"))
+    source = _DIVERGING_AS_PYTHON.format(root=root, names=tuple(spec.name for spec in PLANTS))
     subprocess.run([sys.executable, "-c", source], check=True, env=dict(os.environ, UAVGYM_NUMBA="0"), cwd=root)

@@ -141,11 +141,11 @@ class SlungLoadBatch(PlantBatch):
         applied, saturated = saturate_about(command, self.input_center, self.input_half)
         w = self.disturbance_value(t0)
         p, m, l = self.params, self.load_mass, self.cable_length
-        tension = plant.cable_tension(self.x, applied, w, p.quad_mass, m, l)
+        with np.errstate(all="ignore"):  # a diverging copy's tension is inf or nan, quietly (as its state is)
+            tension = plant.cable_tension(self.x, applied, w, p.quad_mass, m, l)
         x_new = np.empty_like(self.x)
-        with np.errstate(all="ignore"):
-            self.run_kernel(kernel.integrate, (self.x, np.ascontiguousarray(applied), np.ascontiguousarray(w), m, l, x_new),
-                            (p.quad_mass, p.gravity, self.dt, self.substeps))
+        self.run_kernel(kernel.integrate, (self.x, np.ascontiguousarray(applied), np.ascontiguousarray(w), m, l, x_new),
+                        (p.quad_mass, p.gravity, self.dt, self.substeps))
         finite = np.isfinite(x_new).all(axis=1)
         size, err_size = np.abs(x_new), np.abs(x_new[:, :3] - self.reference()[:, 0])
         if not finite.all():  # nan compares False: count it as out of range

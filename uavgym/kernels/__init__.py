@@ -15,6 +15,7 @@ only of the kernel's own file) recompiles it.
 
 from __future__ import annotations
 
+import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
@@ -119,6 +120,37 @@ def per_copy(module: ModuleType) -> ModuleType:
         if isinstance(value, FunctionType) and value.__module__ == module.__name__:
             setattr(compiled, name, njit(value, inline=True))
     return compiled
+
+
+def _as_libm(function: Callable) -> Callable:
+    """``function`` of :mod:`math`, giving NaN where Python raises a domain error and inf where it raises an
+    overflow (what the C library gives a compiled kernel, as :data:`libm` says)."""
+    def quiet(*args: float) -> float:
+        try:
+            return function(*args)
+        except ValueError:
+            return math.nan
+        except OverflowError:
+            return math.inf
+    return quiet
+
+
+def _libm() -> ModuleType:
+    if enabled():
+        return math
+    quiet = ModuleType("math (as the C library)", "math's functions, NaN or inf where Python's raise")
+    for name, value in vars(math).items():
+        if not name.startswith("_"):
+            setattr(quiet, name, _as_libm(value) if callable(value) else value)
+    return quiet
+
+
+libm = _libm()
+"""The math module a kernel calls (``libm.sin(x)``): :mod:`math` itself when kernels are compiled (numba calls
+the C library, which gives NaN for sin(inf) or sqrt(-1) and inf for exp(1000)); with kernels off, math's
+functions giving NaN where Python raises a domain error and inf where it raises an overflow, so a kernel run as
+Python lets a diverging copy end its episode as the compiled one does instead of raising (except log(0) and
+atanh(+-1), NaN here and -inf / +-inf in C: on a copy that has diverged already)."""
 
 
 def python_of(kernel: Callable) -> Callable:

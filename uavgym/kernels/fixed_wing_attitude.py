@@ -30,7 +30,7 @@ import numpy as np
 from uavgym.effects import disturbances as _disturbances
 from uavgym.effects import faults as _faults
 from uavgym.effects import turbulence as _turbulence
-from uavgym.kernels import enabled, njit, per_copy
+from uavgym.kernels import enabled, libm, njit, per_copy
 from uavgym.kernels.rk4 import make_rk4
 from uavgym.kernels.scalar import clip
 from uavgym.plants import fixed_wing_attitude as _plant
@@ -280,9 +280,9 @@ def step(x, command, t0, t1, gust, sines, steps, dryden_state, dryden_noise, dry
                 truth)
         finite = True
         for c in range(12):
-            finite = finite and math.isfinite(x_out[i, c])
+            finite = finite and libm.isfinite(x_out[i, c])
         for k in range(3):
-            finite = finite and math.isfinite(truth[i, k])
+            finite = finite and libm.isfinite(truth[i, k])
         if not finite:
             code[i] = 1
         elif abs(truth[i, 0]) > envelope[0] or abs(truth[i, 1]) > envelope[0]:

@@ -13,12 +13,10 @@ those of :mod:`uavgym.plants.quadrotor_attitude` (the documented model, numpy, b
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from uavgym.effects import disturbances as _disturbances
-from uavgym.kernels import njit, per_copy
+from uavgym.kernels import libm, njit, per_copy
 from uavgym.kernels.rk4 import make_rk4
 from uavgym.kernels.scalar import attitude_code, clip
 
@@ -33,8 +31,8 @@ def derivatives(x, w, out, i, args):
     (J,) = args
     phi, theta, p, q, r = x[0], x[1], x[3], x[4], x[5]
     jx, jy, jz = J[i, 0], J[i, 1], J[i, 2]
-    sp, cp = math.sin(phi), math.cos(phi)
-    ct, tt = math.cos(theta), math.tan(theta)
+    sp, cp = libm.sin(phi), libm.cos(phi)
+    ct, tt = libm.cos(theta), libm.tan(theta)
     # W(Theta) omega, row by row (W[1, 0] = W[2, 0] = 0)
     out[0] = (p + (sp * tt) * q) + (cp * tt) * r
     out[1] = cp * q - sp * r

@@ -15,11 +15,9 @@ I_x phi_dd and +jr phi_d to I_y theta_dd, as in (32).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from uavgym.kernels import njit
+from uavgym.kernels import libm, njit
 from uavgym.kernels.rk4 import make_rk4
 from uavgym.plants.quadrotor_delay import GRAVITY
 
@@ -38,7 +36,7 @@ def derivatives(x, forcing, out, i, args):
     out[4] = ((iz - ix) * r * p + j * p + u[i, 1] + w[i, 1]) / iy
     out[5] = ((ix - iy) * p * q + u[i, 2] + w[i, 2]) / iz
     out[6] = x[7]
-    out[7] = (math.cos(x[0]) * math.cos(x[1]) * u[i, 3] + w[i, 3]) / mass[i] - GRAVITY
+    out[7] = (libm.cos(x[0]) * libm.cos(x[1]) * u[i, 3] + w[i, 3]) / mass[i] - GRAVITY
 
 
 rk4 = make_rk4(derivatives, 8)

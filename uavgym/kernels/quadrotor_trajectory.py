@@ -12,12 +12,10 @@ kernel (to 1e-12: ``sin^p`` is multiplied out here, numpy calls ``pow``).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from uavgym.effects import disturbances as _disturbances
-from uavgym.kernels import njit, per_copy
+from uavgym.kernels import libm, njit, per_copy
 from uavgym.kernels.rk4 import make_rk4
 from uavgym.kernels.scalar import attitude_code, clip
 
@@ -39,7 +37,7 @@ def disturbance(t, out, i, args):
     """
     dist, has_dist, step, step_time, has_step, amp, freq, phase, power, decay_amplitude, decay_time = args
     if has_dist:
-        decay = decay_amplitude * math.exp(-t / decay_time) * 1.0
+        decay = decay_amplitude * libm.exp(-t / decay_time) * 1.0
         for c in range(out.shape[0]):
             s, d = dist[i, 1, c], dist[i, 2, c]
             total = decay
@@ -47,7 +45,7 @@ def disturbance(t, out, i, args):
             for j in range(amp.shape[0]):
                 arg = s * freq[j] * t + phase[j] + d
                 if arg != last_arg:  # terms with the same argument (paper 003: sin t and sin^3 t) share the sine
-                    v = math.sin(arg)
+                    v = libm.sin(arg)
                     last_arg = arg
                 vp = v
                 for _ in range(power[j] - 1):
@@ -72,8 +70,8 @@ def derivatives(x, w, out, i, args):
     ix, iy, iz = J[i, 0], J[i, 1], J[i, 2]
     for j in range(6):
         out[j] = x[6 + j]
-    cp, ct, cy = math.cos(phi), math.cos(theta), math.cos(psi)
-    sp, st, sy = math.sin(phi), math.sin(theta), math.sin(psi)
+    cp, ct, cy = libm.cos(phi), libm.cos(theta), libm.cos(psi)
+    sp, st, sy = libm.sin(phi), libm.sin(theta), libm.sin(psi)
     a = u1 / mass[i]
     out[6] = a * (cp * st * cy + sp * sy) + w[0]
     out[7] = a * (cp * st * sy - sp * cy) + w[1]
@@ -145,7 +143,7 @@ def step(
         for c in range(4):
             a, w, ph, off, v = ref_params[i, 0, c], ref_params[i, 1, c], ref_params[i, 2, c], ref_params[i, 3, c], ref_params[i, 4, c]
             arg = w * ti + ph
-            s, co = math.sin(arg), math.cos(arg)
+            s, co = libm.sin(arg), libm.cos(arg)
             ref_out[i, 0, c] = off + v * ti + a * s
             ref_out[i, 1, c] = v + a * w * co
             ref_out[i, 2, c] = -a * w * w * s
@@ -163,7 +161,7 @@ def step(
         # termination code: 1 non-finite, else 2 tilt, else 3 rate, else 4 far from the reference
         e0, e1, e2 = error[i, 0], error[i, 1], error[i, 2]
         code[i] = attitude_code(xs, 3, 9, max_tilt, max_rate)
-        if code[i] == 0 and not (math.sqrt((e0 * e0 + e1 * e1) + e2 * e2) <= max_position_error):
+        if code[i] == 0 and not (libm.sqrt((e0 * e0 + e1 * e1) + e2 * e2) <= max_position_error):
             code[i] = 4
         # observation of the new measurement (see QuadrotorTrajectoryBatch.observation)
         for c in range(3):

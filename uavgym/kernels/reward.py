@@ -7,11 +7,9 @@ plant's whole compiled step, so the envs call this. Importing this module import
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from uavgym.kernels import njit
+from uavgym.kernels import libm, njit
 
 
 @njit
@@ -19,7 +17,7 @@ def bounded(q, rational):
     """b(q): q / (1 + q) (``rational``) or 1 - exp(-q)."""
     if rational:
         return 1.0 - 1.0 / (1.0 + q)
-    return -math.expm1(-q)
+    return -libm.expm1(-q)
 
 
 @njit
@@ -34,11 +32,11 @@ def copy_reward(error, scales, i, effort, saturated, code, coarse_factor, ration
         e = error[i, j] / (scales[j] if per_axis else scales[0])
         q = q + e * e
     q = q / k
-    if not math.isfinite(q):
+    if not libm.isfinite(q):
         q = np.inf
     cost = 0.5 * (bounded(q, rational) + bounded(q / (coarse_factor * coarse_factor), rational))
     u = effort
-    if math.isnan(u):
+    if libm.isnan(u):
         u = 1.0
     u = min(max(u, 0.0), 1.0)
     n_sat = 0

@@ -7,9 +7,7 @@
 
 from __future__ import annotations
 
-import math
-
-from uavgym.kernels import njit
+from uavgym.kernels import libm, njit
 
 
 @njit
@@ -40,7 +38,7 @@ def attitude_code(x, angle, rate, max_tilt, max_rate):
     or the pitch ``x[angle + 1]`` exceeds ``max_tilt`` (rad) in magnitude, else 3 if a body rate
     ``x[rate:rate + 3]`` exceeds ``max_rate`` (rad/s), else 0."""
     for j in range(x.shape[0]):
-        if not math.isfinite(x[j]):
+        if not libm.isfinite(x[j]):
             return 1
     if abs(x[angle]) > max_tilt or abs(x[angle + 1]) > max_tilt:
         return 2

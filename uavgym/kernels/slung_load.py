@@ -8,11 +8,9 @@ over the model of :mod:`uavgym.plants.slung_load` (the documented model, numpy, 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from uavgym.kernels import njit
+from uavgym.kernels import libm, njit
 from uavgym.kernels.rk4 import make_rk4
 
 
@@ -20,7 +18,7 @@ from uavgym.kernels.rk4 import make_rk4
 def derivatives(x, fx, fy, fz, M, m, l, g, out):
     """x_dot of one copy into ``out`` (10,) for the force f = u + w (the closed form of the plant module)."""
     a, b, ad, bd = x[3], x[4], x[8], x[9]
-    sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
+    sa, ca, sb, cb = libm.sin(a), libm.cos(a), libm.sin(b), libm.cos(b)
     qx, qz = sa * cb, -ca * cb
     qa_f = ca * cb * fx + sa * cb * fz
     qb_f = -sa * sb * fx + cb * fy + ca * sb * fz
