@@ -4,7 +4,7 @@ conditions it was neither designed nor trained for (a learner trains on ``random
 
 =====================  ===================================================================================
 name                   what changes (every plant; the sizes per plant are in its scenario module's
-                       ``perturbed`` and in docs/PERTURBATIONS.md)
+                       hooks, :data:`PLANT_HOOKS`, and in docs/PERTURBATIONS.md)
 =====================  ===================================================================================
 ``mass+30``            the simulated plant's mass and inertia x 1.3 (:data:`MASS_FACTORS`); the
                        controllers keep the nominal model (``ControlSpec.model``), so this is plant
@@ -18,8 +18,13 @@ name                   what changes (every plant; the sizes per plant are in its
                        ``measurement_noise``), with the sensor figures below
 =====================  ===================================================================================
 
-A perturbation applies on top of any scenario: :func:`perturb` hands the scenario to its own module's
-``perturbed(scenario, name)`` (``uavgym/scenarios/<plant>.py``), which returns a ``dataclasses.replace`` of it.
+A perturbation applies on top of any scenario: :func:`perturb` does what is the same for every plant (check
+the name, build the step, name the result) and asks the scenario's own module (``uavgym/scenarios/<plant>.py``)
+for what differs, through the functions :data:`PLANT_HOOKS` names: ``mass_changes(scenario, factor)`` (the
+fields that scale the simulated mass and inertia), ``step_heights(scenario)`` (the step per disturbance
+channel), ``fast_changes(scenario)`` (the disturbance fields made faster, None without a disturbance) and
+``sensor_noise(scenario)`` (one standard deviation per measured output). The result is a
+``dataclasses.replace`` of the scenario.
 """
 
 from __future__ import annotations
@@ -71,6 +76,10 @@ def check_perturbation(name: str) -> str:
     return name
 
 
+PLANT_HOOKS = ("mass_changes", "step_heights", "fast_changes", "sensor_noise")
+"""The functions a plant's scenario module defines for :func:`perturb` (module docstring)."""
+
+
 def perturb(scenario: Any, name: str) -> Any:
     """``scenario`` (a scenario object of any plant) under the perturbation ``name``.
 
@@ -80,9 +89,20 @@ def perturb(scenario: Any, name: str) -> Any:
     """
     check_perturbation(name)
     module = importlib.import_module(type(scenario).__module__)
-    if not hasattr(module, "perturbed"):
-        raise TypeError(f"{type(scenario).__name__} has no perturbations (its module defines no perturbed())")
-    return module.perturbed(scenario, name)
+    missing = [hook for hook in PLANT_HOOKS if not hasattr(module, hook)]
+    if missing:
+        raise TypeError(f"{type(scenario).__name__} has no perturbations (its module defines no {', '.join(missing)})")
+    if name in MASS_FACTORS:
+        changes = module.mass_changes(scenario, MASS_FACTORS[name])
+    elif name == "step-disturbance":
+        changes = {"step_disturbance": step_at(scenario.duration, module.step_heights(scenario))}
+    elif name == "fast-disturbance":
+        changes = module.fast_changes(scenario)
+        if changes is None:
+            raise ValueError(f"fast-disturbance needs a disturbance, and scenario {scenario.name!r} has none")
+    else:  # sensor-noise
+        changes = {"measurement_noise": module.sensor_noise(scenario)}
+    return renamed(scenario, name, **changes)
 
 
 # ---------------------------------------------------------------- helpers of the scenario modules
@@ -113,9 +133,3 @@ def faster_sinusoid(spec: SinusoidalDisturbance) -> SinusoidalDisturbance:
         amplitude=tuple(FAST_AMPLITUDE * a for a in spec.amplitude),
         frequency=tuple(FAST_FREQUENCY * w for w in spec.frequency),
     )
-
-
-def require_disturbance(scenario: Any, present: bool) -> None:
-    """Raise a ValueError unless the scenario has a disturbance for ``fast-disturbance`` to change."""
-    if not present:
-        raise ValueError(f"fast-disturbance needs a disturbance, and scenario {scenario.name!r} has none")

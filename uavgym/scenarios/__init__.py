@@ -1,7 +1,7 @@
 """Scenarios: everything a paper experiment fixes, as data (one module per plant).
 
-Every plant's module also has ``perturbed(scenario, name)``: the scenario under a held-out perturbation of
-:mod:`uavgym.perturbations`.
+Every plant's module also has the functions :data:`uavgym.perturbations.PLANT_HOOKS` names, with which
+:func:`uavgym.perturbations.perturb` builds a scenario under a held-out perturbation.
 """
 
 from __future__ import annotations

@@ -32,6 +32,7 @@ saturation) and on the gyros.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -216,34 +217,38 @@ SCENARIOS: dict[str, FixedWingScenario] = {
 }
 
 
-def perturbed(scenario: FixedWingScenario, name: str) -> FixedWingScenario:
-    """``scenario`` under the held-out perturbation ``name`` (module docstring; :mod:`uavgym.perturbations`).
+# The held-out perturbations of this plant (:func:`uavgym.perturbations.perturb` calls these; module docstring).
 
-    :param scenario: any scenario of this plant
-    :param name: one of :data:`uavgym.perturbations.PERTURBATIONS`
-    :return: a ``dataclasses.replace`` of ``scenario``, named ``"<scenario>/<name>"``
-    """
-    pert.check_perturbation(name)
-    if name in pert.MASS_FACTORS:
-        factor = pert.MASS_FACTORS[name]
-        return pert.renamed(scenario, name, mass_factor=scenario.mass_factor * factor,
-                            inertia_factor=scenario.inertia_factor * factor)
-    if name == "step-disturbance":
-        peak = np.sum([d.amplitude for d in PAPER_D2], axis=0)
-        return pert.renamed(scenario, name, step_disturbance=pert.step_at(scenario.duration, pert.STEP_SIZE * peak))
-    if name == "fast-disturbance":
-        gust, turbulence = scenario.gust, scenario.turbulence
-        pert.require_disturbance(scenario, bool(scenario.d2) or gust is not None or turbulence is not None)
-        if gust is not None:
-            gust = replace(gust, amplitude=tuple(pert.FAST_AMPLITUDE * a for a in gust.amplitude),
-                           duration=gust.duration / pert.FAST_FREQUENCY)
-        if turbulence is not None:
-            sigma, length = turbulence.scales()
-            turbulence = replace(turbulence, sigma=tuple(float(v) for v in pert.FAST_AMPLITUDE * sigma),
-                                 scale=tuple(float(v) for v in length / pert.FAST_FREQUENCY))
-        return pert.renamed(scenario, name, d2=tuple(pert.faster_sinusoid(d) for d in scenario.d2), gust=gust,
-                            turbulence=turbulence)
-    return pert.renamed(scenario, name, measurement_noise=SENSOR_NOISE)  # sensor-noise
+
+def mass_changes(scenario: FixedWingScenario, factor: float) -> dict[str, Any]:
+    """``mass+30`` / ``mass-30``: the simulated airframe's mass and inertia x ``factor``."""
+    return dict(mass_factor=scenario.mass_factor * factor, inertia_factor=scenario.inertia_factor * factor)
+
+
+def step_heights(scenario: FixedWingScenario) -> np.ndarray:
+    """``step-disturbance``: :data:`~uavgym.perturbations.STEP_SIZE` x the paper's d2 peak per channel (rad/s^2)."""
+    return pert.STEP_SIZE * np.sum([d.amplitude for d in PAPER_D2], axis=0)
+
+
+def fast_changes(scenario: FixedWingScenario) -> dict[str, Any] | None:
+    """``fast-disturbance``: d2's sinusoids, the 1-cosine gust and the Dryden turbulence faster and larger
+    (None without any of them)."""
+    gust, turbulence = scenario.gust, scenario.turbulence
+    if not scenario.d2 and gust is None and turbulence is None:
+        return None
+    if gust is not None:
+        gust = replace(gust, amplitude=tuple(pert.FAST_AMPLITUDE * a for a in gust.amplitude),
+                       duration=gust.duration / pert.FAST_FREQUENCY)
+    if turbulence is not None:
+        sigma, length = turbulence.scales()
+        turbulence = replace(turbulence, sigma=tuple(float(v) for v in pert.FAST_AMPLITUDE * sigma),
+                             scale=tuple(float(v) for v in length / pert.FAST_FREQUENCY))
+    return dict(d2=tuple(pert.faster_sinusoid(d) for d in scenario.d2), gust=gust, turbulence=turbulence)
+
+
+def sensor_noise(scenario: FixedWingScenario) -> tuple[float, ...]:
+    """``sensor-noise``: :data:`SENSOR_NOISE`."""
+    return SENSOR_NOISE
 
 
 def get_scenario(name: str | FixedWingScenario) -> FixedWingScenario:

@@ -25,6 +25,7 @@ and rates.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -163,24 +164,29 @@ SCENARIOS: dict[str, AttitudeScenario] = {
 }
 
 
-def perturbed(scenario: AttitudeScenario, name: str) -> AttitudeScenario:
-    """``scenario`` under the held-out perturbation ``name`` (module docstring; :mod:`uavgym.perturbations`).
+# The held-out perturbations of this plant (:func:`uavgym.perturbations.perturb` calls these; module docstring).
 
-    :param scenario: any scenario of this plant
-    :param name: one of :data:`uavgym.perturbations.PERTURBATIONS`
-    :return: a ``dataclasses.replace`` of ``scenario``, named ``"<scenario>/<name>"``
-    """
-    pert.check_perturbation(name)
-    if name in pert.MASS_FACTORS:
-        factor = pert.MASS_FACTORS[name]
-        return pert.renamed(scenario, name, inertia_scale=pert.scaled_range(scenario.inertia_scale, factor))
-    if name == "step-disturbance":
-        step = pert.STEP_SIZE * np.asarray(PAPER_DISTURBANCE.amplitude)
-        return pert.renamed(scenario, name, step_disturbance=pert.step_at(scenario.duration, step))
-    if name == "fast-disturbance":
-        pert.require_disturbance(scenario, scenario.disturbance is not None)
-        return pert.renamed(scenario, name, disturbance=pert.faster_sinusoid(scenario.disturbance))
-    return pert.renamed(scenario, name, measurement_noise=SENSOR_NOISE)  # sensor-noise
+
+def mass_changes(scenario: AttitudeScenario, factor: float) -> dict[str, Any]:
+    """``mass+30`` / ``mass-30``: the simulated inertia x ``factor``."""
+    return dict(inertia_scale=pert.scaled_range(scenario.inertia_scale, factor))
+
+
+def step_heights(scenario: AttitudeScenario) -> np.ndarray:
+    """``step-disturbance``: :data:`~uavgym.perturbations.STEP_SIZE` x the paper's disturbance amplitude (N m)."""
+    return pert.STEP_SIZE * np.asarray(PAPER_DISTURBANCE.amplitude)
+
+
+def fast_changes(scenario: AttitudeScenario) -> dict[str, Any] | None:
+    """``fast-disturbance``: the sinusoidal disturbance faster and larger (None without one)."""
+    if scenario.disturbance is None:
+        return None
+    return dict(disturbance=pert.faster_sinusoid(scenario.disturbance))
+
+
+def sensor_noise(scenario: AttitudeScenario) -> tuple[float, ...]:
+    """``sensor-noise``: :data:`SENSOR_NOISE`."""
+    return SENSOR_NOISE
 
 
 def get_scenario(name: str | AttitudeScenario) -> AttitudeScenario:

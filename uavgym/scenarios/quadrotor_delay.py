@@ -39,6 +39,7 @@ puts :func:`sensor_noise` on the (delayed) measured state.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -301,38 +302,39 @@ def input_units(plant: Plant) -> np.ndarray:
     return np.ones(len(plant.input_names))
 
 
-def sensor_noise(plant: Plant) -> tuple[float, ...]:
+# The held-out perturbations of this plant (:func:`uavgym.perturbations.perturb` calls these; module docstring).
+
+
+def mass_changes(scenario: DelayScenario, factor: float) -> dict[str, Any]:
+    """``mass+30`` / ``mass-30``: the plant's mass and inertia x ``factor``, as input gains / ``factor``."""
+    return dict(gain_scale=pert.scaled_range(scenario.gain_scale, 1.0 / factor))
+
+
+def step_heights(scenario: DelayScenario) -> np.ndarray:
+    """``step-disturbance``: :data:`STEP_ACCELERATION` per channel in the plant's input units."""
+    return np.asarray(STEP_ACCELERATION[: scenario.channels]) * input_units(scenario.plant)
+
+
+def fast_changes(scenario: DelayScenario) -> dict[str, Any] | None:
+    """``fast-disturbance``: the filtered-noise gust and the sinusoidal load faster and larger (None without
+    either)."""
+    gust, load = scenario.gust, scenario.load
+    if gust is None and load is None:
+        return None
+    if gust is not None:
+        gust = replace(gust, sigma=tuple(pert.FAST_AMPLITUDE * v for v in gust.sigma),
+                       time_constant=gust.time_constant / pert.FAST_FREQUENCY)
+    if load is not None:
+        load = replace(load, amplitude=tuple(pert.FAST_AMPLITUDE * v for v in load.amplitude))
+    return dict(gust=gust, load=load)
+
+
+def sensor_noise(scenario: DelayScenario) -> tuple[float, ...]:
     """``sensor-noise`` per measured output: 0.1 deg on angles, 0.05 deg/s on rates, and for the quadrotor's
     height (ultrasonic or GNSS) 0.01 m and 0.05 m/s (:mod:`uavgym.perturbations`)."""
-    if isinstance(plant, QuadrotorParams):
+    if isinstance(scenario.plant, QuadrotorParams):
         return (pert.ANGLE_NOISE,) * 3 + (pert.RATE_NOISE,) * 3 + (pert.POSITION_NOISE, pert.VELOCITY_NOISE)
     return (pert.ANGLE_NOISE, pert.RATE_NOISE)
-
-
-def perturbed(scenario: DelayScenario, name: str) -> DelayScenario:
-    """``scenario`` under the held-out perturbation ``name`` (module docstring; :mod:`uavgym.perturbations`).
-
-    :param scenario: any scenario of this plant
-    :param name: one of :data:`uavgym.perturbations.PERTURBATIONS`
-    :return: a ``dataclasses.replace`` of ``scenario``, named ``"<scenario>/<name>"``
-    """
-    pert.check_perturbation(name)
-    if name in pert.MASS_FACTORS:
-        factor = pert.MASS_FACTORS[name]
-        return pert.renamed(scenario, name, gain_scale=pert.scaled_range(scenario.gain_scale, 1.0 / factor))
-    if name == "step-disturbance":
-        step = np.asarray(STEP_ACCELERATION[: scenario.channels]) * input_units(scenario.plant)
-        return pert.renamed(scenario, name, step_disturbance=pert.step_at(scenario.duration, step))
-    if name == "fast-disturbance":
-        pert.require_disturbance(scenario, scenario.gust is not None or scenario.load is not None)
-        gust, load = scenario.gust, scenario.load
-        if gust is not None:
-            gust = replace(gust, sigma=tuple(pert.FAST_AMPLITUDE * v for v in gust.sigma),
-                           time_constant=gust.time_constant / pert.FAST_FREQUENCY)
-        if load is not None:
-            load = replace(load, amplitude=tuple(pert.FAST_AMPLITUDE * v for v in load.amplitude))
-        return pert.renamed(scenario, name, gust=gust, load=load)
-    return pert.renamed(scenario, name, measurement_noise=sensor_noise(scenario.plant))  # sensor-noise
 
 
 def get_scenario(name: str | DelayScenario) -> DelayScenario:

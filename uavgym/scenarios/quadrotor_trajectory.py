@@ -33,6 +33,7 @@ every channel d1..d6 (m/s^2, rad/s^2) at 40 % of the duration (8 s of 20 s); ``f
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -228,32 +229,37 @@ SCENARIOS: dict[str, TrajectoryScenario] = {
 }
 
 
-def perturbed(scenario: TrajectoryScenario, name: str) -> TrajectoryScenario:
-    """``scenario`` under the held-out perturbation ``name`` (module docstring; :mod:`uavgym.perturbations`).
+# The held-out perturbations of this plant (:func:`uavgym.perturbations.perturb` calls these; module docstring).
 
-    :param scenario: any scenario of this plant
-    :param name: one of :data:`uavgym.perturbations.PERTURBATIONS`
-    :return: a ``dataclasses.replace`` of ``scenario``, named ``"<scenario>/<name>"``
-    """
-    pert.check_perturbation(name)
-    if name in pert.MASS_FACTORS:
-        factor = pert.MASS_FACTORS[name]
-        return pert.renamed(scenario, name, mass_scale=pert.scaled_range(scenario.mass_scale, factor),
-                            inertia_scale=pert.scaled_range(scenario.inertia_scale, factor))
-    if name == "step-disturbance":
-        return pert.renamed(scenario, name, step_disturbance=pert.step_at(scenario.duration, (STEP_DISTURBANCE,) * 6))
-    if name == "fast-disturbance":
-        pert.require_disturbance(scenario, scenario.disturbance is not None)
-        d = scenario.disturbance
-        fast = replace(
-            d,
-            amplitude=tuple(pert.FAST_AMPLITUDE * a for a in d.amplitude),
-            frequency=tuple(pert.FAST_FREQUENCY * w for w in d.frequency),
-            decay_amplitude=pert.FAST_AMPLITUDE * d.decay_amplitude,
-            decay_time=d.decay_time / pert.FAST_FREQUENCY,
-        )
-        return pert.renamed(scenario, name, disturbance=fast)
-    return pert.renamed(scenario, name, measurement_noise=SENSOR_NOISE)  # sensor-noise
+
+def mass_changes(scenario: TrajectoryScenario, factor: float) -> dict[str, Any]:
+    """``mass+30`` / ``mass-30``: the simulated mass and inertia x ``factor``."""
+    return dict(mass_scale=pert.scaled_range(scenario.mass_scale, factor),
+                inertia_scale=pert.scaled_range(scenario.inertia_scale, factor))
+
+
+def step_heights(scenario: TrajectoryScenario) -> tuple[float, ...]:
+    """``step-disturbance``: :data:`STEP_DISTURBANCE` on each of d1..d6."""
+    return (STEP_DISTURBANCE,) * 6
+
+
+def fast_changes(scenario: TrajectoryScenario) -> dict[str, Any] | None:
+    """``fast-disturbance``: the disturbance's sinusoids and decay faster and larger (None without one)."""
+    d = scenario.disturbance
+    if d is None:
+        return None
+    return dict(disturbance=replace(
+        d,
+        amplitude=tuple(pert.FAST_AMPLITUDE * a for a in d.amplitude),
+        frequency=tuple(pert.FAST_FREQUENCY * w for w in d.frequency),
+        decay_amplitude=pert.FAST_AMPLITUDE * d.decay_amplitude,
+        decay_time=d.decay_time / pert.FAST_FREQUENCY,
+    ))
+
+
+def sensor_noise(scenario: TrajectoryScenario) -> tuple[float, ...]:
+    """``sensor-noise``: :data:`SENSOR_NOISE`."""
+    return SENSOR_NOISE
 
 
 def get_scenario(name: str | TrajectoryScenario) -> TrajectoryScenario:

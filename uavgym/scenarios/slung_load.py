@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -178,25 +179,30 @@ SENSOR_NOISE = ((pert.POSITION_NOISE,) * 3 + (pert.ANGLE_NOISE,) * 2 + (pert.VEL
 IMU on the cable, 0.1 deg and 0.05 deg/s (:mod:`uavgym.perturbations`)."""
 
 
-def perturbed(scenario: SlungLoadScenario, name: str) -> SlungLoadScenario:
-    """``scenario`` under the held-out perturbation ``name`` (module docstring; :mod:`uavgym.perturbations`).
+# The held-out perturbations of this plant (:func:`uavgym.perturbations.perturb` calls these; module docstring).
 
-    :param scenario: any scenario of this plant
-    :param name: one of :data:`uavgym.perturbations.PERTURBATIONS`
-    :return: a ``dataclasses.replace`` of ``scenario``, named ``"<scenario>/<name>"``
-    """
-    pert.check_perturbation(name)
-    if name in pert.MASS_FACTORS:
-        factor = pert.MASS_FACTORS[name]
-        return pert.renamed(scenario, name, quad_mass_factor=scenario.quad_mass_factor * factor,
-                            load_mass_scale=pert.scaled_range(scenario.load_mass_scale, factor))
-    if name == "step-disturbance":
-        step = pert.STEP_SIZE * np.asarray(PAPER_DISTURBANCE.amplitude)
-        return pert.renamed(scenario, name, step_disturbance=pert.step_at(scenario.duration, step))
-    if name == "fast-disturbance":
-        pert.require_disturbance(scenario, scenario.disturbance is not None)
-        return pert.renamed(scenario, name, disturbance=pert.faster_sinusoid(scenario.disturbance))
-    return pert.renamed(scenario, name, measurement_noise=SENSOR_NOISE)  # sensor-noise
+
+def mass_changes(scenario: SlungLoadScenario, factor: float) -> dict[str, Any]:
+    """``mass+30`` / ``mass-30``: the simulated quadrotor's and load's masses x ``factor``."""
+    return dict(quad_mass_factor=scenario.quad_mass_factor * factor,
+                load_mass_scale=pert.scaled_range(scenario.load_mass_scale, factor))
+
+
+def step_heights(scenario: SlungLoadScenario) -> np.ndarray:
+    """``step-disturbance``: :data:`~uavgym.perturbations.STEP_SIZE` x the paper's disturbance amplitude (N)."""
+    return pert.STEP_SIZE * np.asarray(PAPER_DISTURBANCE.amplitude)
+
+
+def fast_changes(scenario: SlungLoadScenario) -> dict[str, Any] | None:
+    """``fast-disturbance``: the sinusoidal disturbance faster and larger (None without one)."""
+    if scenario.disturbance is None:
+        return None
+    return dict(disturbance=pert.faster_sinusoid(scenario.disturbance))
+
+
+def sensor_noise(scenario: SlungLoadScenario) -> tuple[float, ...]:
+    """``sensor-noise``: :data:`SENSOR_NOISE`."""
+    return SENSOR_NOISE
 
 
 def get_scenario(name: str | SlungLoadScenario) -> SlungLoadScenario:
